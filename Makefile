@@ -19,7 +19,7 @@ all: book
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e ".[book,test,lab,pettingzoo,progress]"
+	$(PY) -m pip install --quiet -e ".[book,test,lab,pettingzoo,progress,sweep,dask]"
 	touch $(STAMP)
 
 # MathJax, RequireJS and the ipywidgets HTML manager, pinned, into book/_static/vendor

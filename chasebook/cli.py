@@ -1,4 +1,5 @@
-"""Command line: ``chasebook reproduce``, ``chasebook evaluate``, ``chasebook train``.
+"""Command line: ``chasebook reproduce``, ``chasebook evaluate``, ``chasebook train``,
+``chasebook sweep``.
 
 ``chasebook reproduce`` runs every experiment of the paper (Figs. 3-7, the baselines, the paper's
 configuration beside the headline one), writes results (npz, JSON) and figures (PNG, SVG) to
@@ -157,6 +158,83 @@ def cmd_train(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    """Every argument is checked (one-line error, exit 2) before any trial runs."""
+    from chasebook.config import ChaseConfig
+    from chasebook.sweep import Grid, SweepStore, parse_axis, parse_seeds, run_sweep, summarize
+
+    if args.scheduler and args.workers:
+        raise ValueError("--workers and --scheduler exclude each other (the scheduler's "
+                         "workers run the trials)")
+    axes: dict = {}
+    for text in args.set or []:
+        name, values = parse_axis(text)
+        if name in axes:
+            raise ValueError(f"--set {name} given twice")
+        if name == "n_episodes":
+            raise ValueError("--set n_episodes: use --episodes")
+        axes[name] = values
+    seeds = parse_seeds(args.seeds)
+    episodes = _option_int("--episodes", args.episodes, 1)
+    workers = _option_int("--workers", args.workers, 1)
+    eval_episodes = _option_int("--eval-episodes", args.eval_episodes, 1)
+    eval_seed = _option_int("--eval-seed", args.eval_seed, 0)
+    batch = _option_int("--batch", args.batch, 1)
+    maker = ChaseConfig.headline if args.config == "headline" else ChaseConfig.paper
+    base = maker() if episodes is None else maker(n_episodes=episodes)
+    grid = Grid.product(base, axes)
+    out = Path(args.out)
+    store = SweepStore(out)
+    if store.read_manifest() is not None and not args.resume:
+        raise ValueError(f"{out} already holds a sweep; pass --resume to continue it, or "
+                         f"choose another --out")
+    executor, client = None, None
+    if args.scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise ValueError("--scheduler needs Dask's distributed (pip install "
+                             "'chasebook[dask]')") from None
+        try:
+            client = Client(args.scheduler, timeout=10)
+        except (OSError, TimeoutError) as exc:
+            raise ValueError(f"cannot reach the Dask scheduler at {args.scheduler}: "
+                             f"{exc}") from None
+        executor = client.get_executor()
+    n_trials = len(grid) * len(seeds)
+    print(f"sweep: {len(grid)} cells x {len(seeds)} seeds = {n_trials} trials, "
+          f"{base.n_episodes} episodes each -> {out}", flush=True)
+    start = time.perf_counter()
+    try:
+        table = run_sweep(grid, seeds, store=out, executor=executor, workers=workers,
+                          progress=_progress_enabled(args), eval_episodes=eval_episodes,
+                          eval_seed=eval_seed, batch=batch,
+                          in_flight=(2 * sum(client.nthreads().values()) if client else None))
+    except KeyboardInterrupt:
+        print(f"chasebook: interrupted; finished trials are kept in {out} (rerun with "
+              f"--resume to continue)", file=sys.stderr)
+        return 130
+    finally:
+        if client is not None:
+            client.close()
+    summary = summarize(table)
+    rows = [("cell", "trials", "eval steps (95% CI)", "capture", "collapse")]
+    capture = table.groupby("cell")["eval_capture_rate"].mean()
+    for r in summary.itertuples():
+        rows.append((r.cell_name, str(r.n), f"{r.mean:.1f} [{r.ci_low:.1f}, {r.ci_high:.1f}]",
+                     f"{capture[r.cell]:.2f}", f"{r.collapse_rate:.2f}"))
+    width = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+    for k, row in enumerate(rows):
+        print("  ".join(cell.ljust(width[i]) for i, cell in enumerate(row)))
+        if k == 0:
+            print("  ".join("-" * w for w in width))
+    a = table.attrs
+    fixed = f", {a['recomputed']} corrupt entries recomputed" if a["recomputed"] else ""
+    print(f"\n{a['computed']} trials run, {a['reused']} taken from the store{fixed} in "
+          f"{time.perf_counter() - start:.1f} s; table: {out / 'trials.csv'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="chasebook", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -190,7 +268,46 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--out", default="results")
     tr.add_argument("--no-progress", action="store_true")
     tr.set_defaults(func=cmd_train)
+
+    sw = sub.add_parser("sweep", help="train and evaluate a grid of configurations x seeds",
+                        description="Train and evaluate every (cell, seed) of a grid; each "
+                        "finished trial is stored in --out at once, so an interrupted sweep "
+                        "resumes with --resume.  Prints a summary per cell.")
+    sw.add_argument("--config", choices=("headline", "paper"), default="headline",
+                    help="the base configuration (default headline)")
+    sw.add_argument("--set", action="append", metavar="FIELD=V1,V2,...",
+                    help="an axis of the grid (repeat for more axes; cells are every "
+                    "combination)")
+    sw.add_argument("--seeds", default="0-4", help="training seeds, A-B or A,B,... "
+                    "(default 0-4)")
+    sw.add_argument("--episodes", default=None, help="episodes per trial (default: the "
+                    "configuration's, 1000)")
+    sw.add_argument("--out", required=True, help="the sweep's store directory")
+    sw.add_argument("--resume", action="store_true",
+                    help="continue the sweep already in --out (finished trials are skipped)")
+    sw.add_argument("--workers", default=None, help="local processes (default: cores)")
+    sw.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="run on an existing Dask scheduler, e.g. tcp://host:8786")
+    sw.add_argument("--eval-episodes", default="200", help="evaluation episodes (200)")
+    sw.add_argument("--eval-seed", default="2002", help="evaluation seed (2002)")
+    sw.add_argument("--batch", default=None, help="seeds of a cell trained together (5)")
+    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sw.set_defaults(func=cmd_sweep)
     return parser
+
+
+def _option_int(option: str, text, lowest: int):
+    """An integer option of ``chasebook sweep`` (None stays None), ValueError naming it."""
+    if text is None:
+        return None
+    try:
+        value = int(text)
+    except ValueError:
+        value = None
+    if value is None or value < lowest:
+        kind = "positive" if lowest > 0 else "non-negative"
+        raise ValueError(f"{option} must be a {kind} integer, got {text!r}")
+    return value
 
 
 def _positive(text: str) -> int:

@@ -25,7 +25,7 @@ __all__ = [
     "AblationResult", "Stability", "stability", "annealing_ablation", "evaluate_trials",
     "TrialEvaluation", "trajectory_examples", "SITUATIONS", "PAPER_DIRECTIONS", "QSnapshot",
     "q_snapshots", "direction_error", "baselines", "cached_ablation", "situation_observation",
-    "Diagnostics", "diagnostics", "approach_errors",
+    "Diagnostics", "diagnostics", "approach_errors", "relapse_count",
 ]
 
 WINDOW = 10
@@ -52,11 +52,21 @@ class Stability:
         return int(self.relapses.sum())
 
 
-def _relapses(curve: np.ndarray) -> int:
+def relapse_count(curve, factor: float = 2.0) -> int:
+    """How often a windowed learning curve climbs back above ``factor`` times the best window
+    reached so far (counted at each crossing from below to above; the first window never
+    counts).  :func:`stability` uses ``factor = 2``."""
+    if not isinstance(factor, (int, float, np.floating)) or isinstance(factor, bool) \
+            or not factor > 1:
+        raise ValueError(f"factor must be a number > 1, got {factor!r}")
+    return _relapses(np.asarray(curve, dtype=float), float(factor))
+
+
+def _relapses(curve: np.ndarray, factor: float = 2.0) -> int:
     count, above = 0, False
     best = np.inf
     for value in curve:
-        is_above = bool(np.isfinite(best) and value > 2.0 * best)
+        is_above = bool(np.isfinite(best) and value > factor * best)
         if is_above and not above:
             count += 1
         above = is_above

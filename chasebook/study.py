@@ -95,3 +95,270 @@ def fig7_counts(errors: dict[str, np.ndarray], within: float = FIG7_WITHIN) -> d
         out[name] = {"within": k, "trials": n, "rate": k / n, "low": low, "high": high,
                      "above_chance": low > FIG7_CHANCE}
     return out
+
+
+# --------------------------------------------------------------------------- the tables
+MAP_ETAS = (0.05, 0.1, 0.2, 0.3, 0.5, 0.8, 1.0)
+"""eta_0 of the annealing map"""
+
+MAP_GAMMAS = (0.99, 0.996, 0.999, 1.0)
+"""annealing schedules of the map: eta_t = eta_0 gamma^t; gamma = 1 is the constant eta
+(eta_0 * 1^t = eta_0 exactly, the same floating-point numbers as ``anneal=False``)"""
+
+MAP_SEEDS = "0-9"
+
+RHO_ROW_GAMMAS = (0.996, 1.0)
+"""schedules of the paper's rho = 0.1 row: the paper's gamma and the constant eta"""
+
+
+def _sweep(config: str, sets: dict[str, str], out: str) -> str:
+    parts = [f"chasebook sweep --config {config}"]
+    parts += [f"--set {k}={v}" for k, v in sets.items()]
+    parts += [f"--seeds {MAP_SEEDS}", f"--out _build/sweeps/{out}"]
+    return " ".join(parts)
+
+
+def _values(values) -> str:
+    return ",".join(f"{v:g}" if isinstance(v, float) else str(v) for v in values)
+
+
+TABLES: dict[str, str] = {
+    "annealing_map": _sweep("headline", {"anneal": "True", "eta": _values(MAP_ETAS),
+                                         "gamma": _values(MAP_GAMMAS)}, "annealing-map"),
+    "annealing_map_rho0.1": _sweep("paper", {"eta": _values(MAP_ETAS),
+                                             "gamma": _values(RHO_ROW_GAMMAS)},
+                                   "annealing-map-rho0.1"),
+}
+"""Every committed table (``chasebook/data/<name>.csv``) and the command that writes it: the
+command leaves the table in ``<out>/trials.csv``, which is the committed file byte for byte."""
+
+
+def table_path(name: str) -> Path:
+    """Path of a committed table."""
+    if name not in TABLES:
+        raise ValueError(f"no committed table {name!r}; there are {sorted(TABLES)}")
+    return DATA_DIR / f"{name}.csv"
+
+
+def load_table(name: str):
+    """A committed per-trial table as a pandas DataFrame (the columns of
+    :mod:`chasebook.sweep`'s tidy table)."""
+    import pandas as pd
+
+    path = table_path(name)
+    if not path.is_file():
+        raise FileNotFoundError(f"committed table {path} is missing; regenerate it with: "
+                                f"{TABLES[name]}")
+    table = pd.read_csv(path)
+    table["collapsed"] = table["collapsed"].astype(bool)
+    return table
+
+
+def schedule_label(gamma: float) -> str:
+    """'constant' for gamma = 1, else 'gamma = 0.996' (the annealing schedule of a cell)."""
+    return "constant" if float(gamma) == 1.0 else f"γ = {float(gamma):g}"
+
+
+def map_summary(table, seed: int = 0):
+    """One row per cell of a map table: its axes, ``schedule``, the evaluated steps' mean with
+    a 95 % bootstrap interval (:func:`chasebook.sweep.summarize`, seeded), the capture rate,
+    the collapse count and rate, relapses at 1.5x, 2x and 3x (summed over trials and per
+    trial), the final window's mean and its spread across trials."""
+    from chasebook.sweep import summarize
+
+    out = summarize(table, "eval_mean_steps", seed=seed)
+    groups = table.groupby("cell", sort=True)
+    out["schedule"] = [schedule_label(g) for g in out["gamma"]]
+    out["capture_rate"] = groups["eval_capture_rate"].mean().to_numpy()
+    out["collapses"] = groups["collapsed"].sum().astype(int).to_numpy()
+    out["final_mean"] = groups["final_window_steps"].mean().to_numpy()
+    for col in ("relapses_1_5x", "relapses_2x", "relapses_3x"):
+        out[col] = groups[col].sum().astype(int).to_numpy()
+        out[col + "_per_trial"] = groups[col].mean().to_numpy()
+    return out
+
+
+def cell_of(summary, **values):
+    """The one row of ``summary`` whose columns equal ``values`` (floats compared exactly)."""
+    mask = np.ones(len(summary), dtype=bool)
+    for k, v in values.items():
+        mask &= summary[k].to_numpy() == v
+    if mask.sum() != 1:
+        raise ValueError(f"{int(mask.sum())} cells match {values}")
+    return summary[mask].iloc[0]
+
+
+HEADLINE_RULE = ("Among the cells of the ρ = 1 map with the lowest collapse rate (none "
+                 "collapsed, if any such cell exists), take the one "
+                 "with the lowest mean evaluated steps. The headline configuration changes to "
+                 "that cell only if its 95 % interval lies entirely below the interval of the "
+                 "current headline's cell; otherwise the current headline stays, because a "
+                 "difference inside the intervals is not evidence.")
+"""The rule by which the headline configuration is chosen from the annealing map (stated
+before the map was computed)."""
+
+
+def choose_headline(summary, current_eta: float, current_gamma: float) -> dict:
+    """Apply :data:`HEADLINE_RULE` to a :func:`map_summary`.
+
+    Returns the winner's row (``winner``), the current headline's row (``current``), whether the
+    rule changes the headline (``change``) and the chosen ``eta`` and ``gamma``.
+    """
+    free = summary[summary["collapse_rate"] == summary["collapse_rate"].min()]
+    winner = free.sort_values(["mean", "cell"], kind="stable").iloc[0]
+    current = cell_of(summary, eta=current_eta, gamma=current_gamma)
+    change = bool(winner["cell"] != current["cell"] and winner["ci_high"] < current["ci_low"])
+    chosen = winner if change else current
+    return {"winner": winner, "current": current, "change": change,
+            "eta": float(chosen["eta"]), "gamma": float(chosen["gamma"])}
+
+
+RELAPSE_COLUMNS = {"relapses_1_5x": 1.5, "relapses_2x": 2.0, "relapses_3x": 3.0}
+"""relapse counts of the tables and their thresholds (times the best window so far)"""
+
+
+def _paired(table, column: str, eta: float, gamma: float, reference_gamma: float,
+            seed: int) -> dict:
+    """Mean over seeds of (cell (eta, gamma) - cell (eta, reference_gamma)) of ``column``,
+    paired by seed (both cells start from the same networks and worlds), with its 95 %
+    bootstrap interval (:func:`chasebook.sweep.bootstrap_ci`)."""
+    from chasebook.sweep import bootstrap_ci
+
+    a = table[(table["eta"] == eta) & (table["gamma"] == gamma)].set_index("seed")[column]
+    b = table[(table["eta"] == eta) & (table["gamma"] == reference_gamma)].set_index("seed")[
+        column]
+    if not len(a) or sorted(a.index) != sorted(b.index):
+        raise ValueError(f"cells eta={eta} gamma={gamma} and gamma={reference_gamma} need the "
+                         f"same seeds")
+    diff = (a.astype(float) - b.loc[a.index].astype(float)).to_numpy()
+    low, high = bootstrap_ci(diff, seed=seed)
+    return {"mean": float(diff.mean()), "low": low, "high": high, "n": int(diff.size)}
+
+
+def _sign(interval: dict) -> int:
+    """+1 if the interval lies above 0, -1 if below, 0 if it contains 0."""
+    if interval["low"] > 0:
+        return 1
+    if interval["high"] < 0:
+        return -1
+    return 0
+
+
+def annealing_effects(table, seed: int = 0):
+    """Each annealed cell of a map table against the constant-eta cell of the same eta_0
+    (gamma = 1), paired by seed.
+
+    One row per (eta, gamma < 1): the paired difference (annealed - constant) of the evaluated
+    steps and of the relapses per trial at 1.5x, 2x and 3x, each a mean with a 95 % bootstrap
+    interval; the collapse counts of both; and two verdicts:
+
+    ``stability``
+        ``"more stable"`` if annealing has fewer relapses with the interval below 0 at *every*
+        threshold, ``"less stable"`` if more at every threshold, else ``"no clear
+        difference"`` (within the noise, or a conclusion that flips with the threshold);
+    ``performance``
+        ``"better"`` / ``"worse"`` if the evaluated steps' interval lies below / above 0
+        (fewer / more steps to capture with annealing), else ``"no clear difference"``.
+    """
+    import pandas as pd
+
+    rows = []
+    etas = sorted(set(table["eta"]))
+    gammas = sorted(g for g in set(table["gamma"]) if g != 1.0)
+    for eta in etas:
+        constant = table[(table["eta"] == eta) & (table["gamma"] == 1.0)]
+        for gamma in gammas:
+            annealed = table[(table["eta"] == eta) & (table["gamma"] == gamma)]
+            if not len(constant) or not len(annealed):
+                continue
+            row = {"eta": eta, "gamma": gamma, "schedule": schedule_label(gamma)}
+            steps = _paired(table, "eval_mean_steps", eta, gamma, 1.0, seed)
+            row.update({f"steps_diff{k}": v for k, v in
+                        (("", steps["mean"]), ("_low", steps["low"]),
+                         ("_high", steps["high"]))})
+            signs = []
+            for col in RELAPSE_COLUMNS:
+                d = _paired(table, col, eta, gamma, 1.0, seed)
+                row.update({f"{col}_diff": d["mean"], f"{col}_diff_low": d["low"],
+                            f"{col}_diff_high": d["high"]})
+                signs.append(_sign(d))
+            row["collapses_annealed"] = int(annealed["collapsed"].sum())
+            row["collapses_constant"] = int(constant["collapsed"].sum())
+            row["stability"] = ("more stable" if all(s < 0 for s in signs) else
+                                "less stable" if all(s > 0 for s in signs) else
+                                "no clear difference")
+            row["performance"] = {-1: "better", 1: "worse", 0: "no clear difference"}[
+                _sign(steps)]
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+# ------------------------------------------------------------------------- learning curves
+def curves_table(store, table=None):
+    """Windowed training steps (windows of 10 episodes, as in Fig. 3) of every trial of a
+    sweep store, one row per trial: ``cell``, ``seed``, then ``w1``, ``w2``, ... (the window
+    ending at episode 10, 20, ...)."""
+    import pandas as pd
+
+    from chasebook.sweep import load_curves, load_sweep
+
+    table = load_sweep(store) if table is None else table
+    curves = load_curves(store, table)
+    rows = []
+    for cell, seeds in table.groupby("cell", sort=True)["seed"]:
+        for seed, curve in zip(seeds, curves[int(cell)]):
+            rows.append({"cell": int(cell), "seed": int(seed),
+                         **{f"w{k + 1}": float(v) for k, v in enumerate(curve)}})
+    return pd.DataFrame(rows)
+
+
+def write_curves(store, path) -> Path:
+    """Write :func:`curves_table` of ``store`` as CSV (fixed format, the same bytes for the
+    same store)."""
+    path = Path(path)
+    text = curves_table(store).to_csv(index=False, float_format="%.12g", lineterminator="\n")
+    path.write_bytes(text.encode())
+    return path
+
+
+CURVES: dict[str, str] = {
+    f"{name}_curves": f"python -m chasebook.study curves {TABLES[name].rsplit('--out ', 1)[1]}"
+                      f" chasebook/data/{name}_curves.csv"
+    for name in ("annealing_map", "annealing_map_rho0.1")
+}
+"""The committed learning curves of the map's trials and the command that writes each (from
+the store the table's sweep left behind)."""
+
+
+def load_curves_table(name: str):
+    """Committed learning curves: ``{cell: array (seeds, windows)}`` in seed order."""
+    import pandas as pd
+
+    path = DATA_DIR / f"{name}_curves.csv"
+    if not path.is_file():
+        raise FileNotFoundError(f"committed curves {path} are missing; regenerate them with: "
+                                f"{CURVES.get(name + '_curves', '?')}")
+    return curves_by_cell(pd.read_csv(path))
+
+
+def curves_by_cell(curves) -> dict[int, np.ndarray]:
+    """``{cell: (seeds, windows)}`` from a :func:`curves_table`."""
+    windows = [c for c in curves.columns if c.startswith("w")]
+    return {int(cell): group.sort_values("seed")[windows].to_numpy(dtype=float)
+            for cell, group in curves.groupby("cell", sort=True)}
+
+
+def main(argv=None) -> int:
+    """``python -m chasebook.study curves STORE OUT.csv``: write a store's learning curves."""
+    import sys
+
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if len(argv) != 3 or argv[0] != "curves":
+        print("usage: python -m chasebook.study curves STORE OUT.csv", file=sys.stderr)
+        return 2
+    print(write_curves(argv[1], argv[2]))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -129,6 +130,28 @@ TABLES: dict[str, str] = {
                                              "gamma": _values(RHO_ROW_GAMMAS)},
                                    "annealing-map-rho0.1"),
 }
+
+SENSITIVITY: dict[str, tuple[Any, str]] = {
+    "prey_candidates": (64, "the prey draws 64 candidate moves instead of 8, so it almost "
+                            "never stays put"),
+    "action_noise": (0.2, "twice the noise on the length of each move"),
+    "state_scale": (None, "relative positions scaled by 2/L into [-1, 1]"),
+    "init_sigma": (1.0, "initial width of every unit 1 instead of 0.5"),
+    "max_steps": (400, "episodes capped at 400 steps instead of 200 (a capped episode counts "
+                       "the cap)"),
+    "reward_one_in_zone": (-0.2, "exactly one chaser in the zone pays like neither (-0.2)"),
+    "case1_symmetric": (True, "case 1 also with the roles of A and B swapped"),
+    "search_shrink": (0.05, "the printed shrink factor of the mesh search, I_1 = 0.05 I_0"),
+}
+"""The open choices flipped one at a time on the headline configuration: field -> (the
+alternative, what it means).  Each is a table ``sensitivity_<field>`` of ten trials."""
+
+for _field, (_value, _) in SENSITIVITY.items():
+    TABLES[f"sensitivity_{_field}"] = _sweep(
+        "headline", {_field: "None" if _value is None else str(_value)},
+        f"sensitivity-{_field}")
+del _field, _value
+
 """Every committed table (``chasebook/data/<name>.csv``) and the command that writes it: the
 command leaves the table in ``<out>/trials.csv``, which is the committed file byte for byte."""
 
@@ -362,3 +385,139 @@ def main(argv=None) -> int:
 
 if __name__ == "__main__":
     raise SystemExit(main())
+
+
+# -------------------------------------------------------------------------------- verdicts
+CAPTURE_CRITERION = 0.9
+"""the book's criterion for 'learned to capture from both sides': the lower end of the 95 %
+interval of the evaluated capture rate at least this"""
+
+
+def _cells_text(frame) -> str:
+    return ", ".join(f"η₀ = {r['eta']:g} {r['schedule']}" for _, r in frame.iterrows()) or "none"
+
+
+def verdicts(table, cells, rho_cells, effects, *, heuristic: float, random_steps: float,
+             fig7: dict, headline_eta: float, headline_gamma: float, paper_eta: float = 0.1,
+             paper_gamma: float = 0.996, seed: int = 0) -> list[dict]:
+    """A verdict on each claim of the paper, computed from the committed tables.
+
+    Each entry: ``claim`` (the paper's words, paraphrased), ``criterion`` (the book's own
+    criterion, not the paper's), ``evidence`` (the number with its interval), ``holds_for``
+    (the cells or situations where the criterion is met) and ``verdict``: ``"reproduced"``,
+    ``"partly"`` or ``"not reproduced"``.
+    """
+    from chasebook.sweep import bootstrap_ci
+
+    out = []
+    head = cell_of(cells, eta=headline_eta, gamma=headline_gamma)
+    paper = cell_of(rho_cells, eta=paper_eta, gamma=paper_gamma)
+
+    # 1. learning to capture
+    def meets(frame):
+        return frame[(frame["ci_high"] <= 3 * heuristic) & (10 * frame["ci_high"] <= random_steps)]
+
+    ok1, ok01 = meets(cells), meets(rho_cells)
+    head_ok = bool(head["cell"] in set(ok1["cell"]))
+    paper_ok = bool(paper["cell"] in set(ok01["cell"]))
+    out.append({
+        "claim": "both chasers learn to capture the prey (§3.4, Fig. 3)",
+        "criterion": "book's criterion: upper end of the 95 % interval of the evaluated steps "
+                     "within 3 × the heuristic's and at most a tenth of the random chasers'",
+        "evidence": f"headline cell {head['mean']:.1f} [{head['ci_low']:.1f}, "
+                    f"{head['ci_high']:.1f}] steps; the paper's configuration "
+                    f"{paper['mean']:.1f} [{paper['ci_low']:.1f}, {paper['ci_high']:.1f}]; "
+                    f"heuristic {heuristic:.1f}, random {random_steps:.1f}",
+        "holds_for": f"{len(ok1)} of {len(cells)} cells at ρ = 1; {len(ok01)} of "
+                     f"{len(rho_cells)} at ρ = 0.1 ({_cells_text(ok01)})",
+        "verdict": ("reproduced" if head_ok and paper_ok else "partly" if head_ok or len(ok01)
+                    else "not reproduced"),
+        "headline_ok": head_ok, "paper_ok": paper_ok,
+    })
+
+    # 2. cooperation from both sides
+    rows = table[(table["eta"] == headline_eta) & (table["gamma"] == headline_gamma)]
+    rate = rows["eval_capture_rate"].to_numpy(dtype=float)
+    low, high = bootstrap_ci(rate, seed=seed)
+    out.append({
+        "claim": "the two chasers cooperate and attack the prey from both sides (§3.1, §3.4)",
+        "criterion": "book's criterion: a capture needs both chasers in the zone, on opposite "
+                     f"sides (case 1); lower end of the 95 % interval of the evaluated capture "
+                     f"rate at least {CAPTURE_CRITERION:g}",
+        "evidence": f"headline cell: capture rate {rate.mean():.3f} [{low:.3f}, {high:.3f}] "
+                    f"over {rate.size} trials",
+        "holds_for": "the headline configuration" if low >= CAPTURE_CRITERION else "—",
+        "verdict": ("reproduced" if low >= CAPTURE_CRITERION else
+                    "partly" if rate.mean() >= 0.5 else "not reproduced"),
+        "capture_low": low,
+    })
+
+    # 3. annealing stabilises learning
+    more = effects[effects["stability"] == "more stable"]
+    less = effects[effects["stability"] == "less stable"]
+    out.append({
+        "claim": "annealing the learning coefficient stabilises learning (§2.4, Figs. 3-4)",
+        "criterion": "book's criterion: annealing has fewer relapses than the constant step of "
+                     "the same η₀, paired by seed, with the 95 % interval below 0 at 1.5 ×, 2 × "
+                     "and 3 × alike",
+        "evidence": f"more stable in {len(more)} of {len(effects)} (η₀, γ) pairs at ρ = 1, "
+                    f"less stable in {len(less)}",
+        "holds_for": _cells_text(more),
+        "verdict": ("reproduced" if len(more) == len(effects) else "partly" if len(more)
+                    else "not reproduced"),
+        "n_more": len(more), "n_less": len(less), "n_pairs": len(effects),
+    })
+
+    # 4. Fig. 7 directions
+    above = [name for name, c in fig7.items() if c["above_chance"]]
+    out.append({
+        "claim": "chaser B's best move is west, south and east in situations B-1, B-2, B-3 "
+                 "(Figs. 6-7)",
+        "criterion": f"book's criterion: the rate of trials whose greedy move lies within "
+                     f"±{FIG7_WITHIN:.0f}° of the paper's direction has a 95 % Wilson interval "
+                     f"above the chance rate {100 * FIG7_CHANCE:.0f} %",
+        "evidence": "; ".join(f"{name}: {c['within']} of {c['trials']} "
+                              f"[{100 * c['low']:.0f}, {100 * c['high']:.0f}] %"
+                              for name, c in fig7.items()),
+        "holds_for": ", ".join(above) or "none",
+        "verdict": ("reproduced" if len(above) == len(fig7) else "partly" if above
+                    else "not reproduced"),
+        "situations_above": above,
+    })
+    return out
+
+
+# ----------------------------------------------------------------------------- sensitivity
+def sensitivity_summary(reference, flipped: dict, seed: int = 0):
+    """One row per flipped open choice against the reference trials (the headline cell of the
+    map, the same seeds): the alternative's evaluated steps (mean, 95 % bootstrap interval),
+    the paired difference alternative - reference with its interval, the collapse count, and
+    ``matters``: whether the difference's interval excludes 0.
+
+    ``reference`` is the table of the reference trials; ``flipped`` maps a field name to the
+    table of its one-cell sweep.
+    """
+    import pandas as pd
+
+    from chasebook.sweep import bootstrap_ci
+
+    ref = reference.set_index("seed")
+    rows = []
+    for field, table in flipped.items():
+        alt = table.set_index("seed")
+        if sorted(alt.index) != sorted(ref.index):
+            raise ValueError(f"sensitivity table {field!r} has seeds {sorted(alt.index)}, the "
+                             f"reference {sorted(ref.index)}")
+        values = alt["eval_mean_steps"].to_numpy(dtype=float)
+        diff = values - ref.loc[alt.index, "eval_mean_steps"].to_numpy(dtype=float)
+        low, high = bootstrap_ci(values, seed=seed)
+        dlow, dhigh = bootstrap_ci(diff, seed=seed)
+        value = SENSITIVITY[field][0] if field in SENSITIVITY else table[field].iloc[0]
+        rows.append({"field": field, "alternative": value,
+                     "meaning": SENSITIVITY.get(field, (None, ""))[1], "n": int(values.size),
+                     "mean": float(values.mean()), "ci_low": low, "ci_high": high,
+                     "diff": float(diff.mean()), "diff_low": dlow, "diff_high": dhigh,
+                     "collapses": int(alt["collapsed"].sum()),
+                     "capture_rate": float(alt["eval_capture_rate"].mean()),
+                     "matters": bool(dlow > 0 or dhigh < 0)})
+    return pd.DataFrame(rows)

@@ -1,15 +1,15 @@
 """The paper's claims, on chasers trained by the headline configuration.
 
-The agents are small committed artefacts, ``chasebook/data/headline_agents_seed{0..4}.npz``,
+The agents are small committed artefacts, ``chasebook/data/headline_agents_seed{0..9}.npz``,
 written by::
 
-    chasebook train --config headline --trials 5 --seed 0 --out chasebook/data
+    chasebook train --config headline --trials 10 --seed 0 --out chasebook/data
 
 and one of them is regenerated here and compared byte for byte.  Criteria (issue "Reproduce the
 paper's results"): the greedy learned chasers, on 200 fresh evaluation episodes, need a mean
 number of steps within 3x the heuristic baseline and at least 10x fewer than random chasers
 (capped episodes count at the cap); in each Fig. 6 situation, B's best move points within 45
-degrees of the paper's direction for the majority of the trials.  All five trials are reported.
+degrees of the paper's direction for the majority of the trials.  All ten trials are reported.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from chasebook import ChaseConfig, evaluate, load_agents
 from chasebook.experiments import SITUATIONS, baselines, q_snapshots
 
 DATA = Path(__file__).resolve().parent.parent / "chasebook" / "data"
-SEEDS = range(5)
+SEEDS = range(10)
 EVAL_EPISODES = 200
 EVAL_SEED = 2002
 
@@ -79,9 +79,9 @@ def fig7_errors(trained):
 
 
 # Measured on the committed artefacts: in B-1 (B north-east of the prey, A south of it) chaser B
-# heads south-west, straight for the prey, in most trials; only 2 of 5 (a third at 45.0 deg)
-# point within 45 deg of the paper's 'west'.  The book's chapters 7 and 8 report it.
-B1_SHORTFALL = pytest.mark.xfail(strict=True, reason="B-1: only 2 of 5 trials within 45 deg "
+# heads south-west, straight for the prey, in many trials; 5 of 10 point within 45 deg of the
+# paper's 'west', which is no majority.  The book's chapters 7 and 8 report it.
+B1_SHORTFALL = pytest.mark.xfail(strict=True, reason="B-1: 5 of 10 trials within 45 deg "
                                  "of west (measured; reported in the book)")
 
 
@@ -89,6 +89,16 @@ B1_SHORTFALL = pytest.mark.xfail(strict=True, reason="B-1: only 2 of 5 trials wi
 def test_fig7_direction_for_the_majority_of_trials(fig7_errors, name):
     within = sum(e <= 45.0 for e in fig7_errors[name])
     assert within > len(SEEDS) // 2, (name, fig7_errors[name])
+
+
+def test_fig7_rates_against_chance_as_the_book_states(fig7_errors):
+    """Chapter 8's Fig. 7 verdict: the 95 % Wilson interval of the rate lies above the 25 %
+    chance rate in B-2 and B-3, and not in B-1 ('partly reproduced')."""
+    from chasebook.study import FIG7_CHANCE, fig7_counts
+
+    counts = fig7_counts({k: np.array(v) for k, v in fig7_errors.items()})
+    assert FIG7_CHANCE == 0.25
+    assert [n for n, c in counts.items() if c["above_chance"]] == ["B-2", "B-3"], counts
 
 
 def test_artefact_regenerates_byte_for_byte(tmp_path):

@@ -422,7 +422,7 @@ class SweepStore:
 
         body = {"kind": "chasebook-sweep", "format": STORE_FORMAT, "chasebook": __version__,
                 "grid": grid.to_dict(), "cell_hashes": list(grid.hashes),
-                "seeds": [int(s) for s in seeds], "eval_episodes": int(eval_episodes),
+                "seeds": sorted(int(s) for s in seeds), "eval_episodes": int(eval_episodes),
                 "eval_seed": int(eval_seed), "window": int(window)}
         body["hash"] = hashlib.sha256(_canonical(body)).hexdigest()
         return body

@@ -390,3 +390,101 @@ def test_cli_sweep_bad_arguments_are_one_line_errors(tmp_path, capsys, args, mes
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and message in err, err
     assert not out.exists()
+
+
+# ------------------------------------------------------------------------------ executors
+def test_a_dask_local_cluster_gives_the_same_table(reference, tmp_path):
+    distributed = pytest.importorskip(
+        "distributed", reason="Dask's distributed is not installed (pip install "
+        "'chasebook[dask]'; make install installs it)")
+    store, _ = reference
+    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
+                                  host="127.0.0.1", dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        executor = client.get_executor()
+        table = run_sweep(tiny_grid(), [0, 1, 2], store=tmp_path / "dask", executor=executor,
+                          batch=2, in_flight=4, **EVAL)
+    assert table.attrs["computed"] == 12
+    assert (tmp_path / "dask" / "trials.csv").read_bytes() == (store / "trials.csv").read_bytes()
+    assert store_digests(tmp_path / "dask") == store_digests(store)
+
+
+def test_any_executor_works_and_finish_order_does_not_matter(reference, tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
+    store, _ = reference
+    # threads finish in whatever order; batch 3 puts a whole cell in one task
+    with ThreadPoolExecutor(max_workers=3) as pool:
+        run_sweep(tiny_grid(), [2, 0, 1], store=tmp_path / "threads", executor=pool, batch=3,
+                  **EVAL)
+    a = pd.read_csv(tmp_path / "threads" / "trials.csv")
+    b = pd.read_csv(store / "trials.csv")
+    assert a.equals(b)
+
+
+# ---------------------------------------------------------------------------- interruption
+def _sweep_argv(out, *extra):
+    return ["sweep", "--set", "eta=0.3,1.0", "--set", "max_steps=60", "--seeds", "0-5",
+            "--episodes", "40", "--eval-episodes", "10", "--batch", "1", "--no-progress",
+            "--out", str(out), *extra]
+
+
+def _start_and_wait(argv, log, at_least):
+    import os
+    import subprocess
+    import sys
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "chasebook.cli", *argv],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if log.exists() and len(log.read_text().splitlines()) >= at_least:
+            break
+        time.sleep(0.01)
+    return proc, os
+
+
+def test_a_killed_sweep_resumes_to_the_same_table_without_rerunning_a_trial(tmp_path):
+    import signal
+
+    from chasebook.cli import main
+
+    out = tmp_path / "killed"
+    log = out / "log.jsonl"
+    proc, os = _start_and_wait(_sweep_argv(out, "--workers", "2"), log, 3)
+    assert proc.poll() is None, "the sweep finished before it could be killed"
+    os.killpg(proc.pid, signal.SIGKILL)              # the process and its workers, at once
+    proc.wait(timeout=30)
+    st = SweepStore(out)
+    finished = {(e["config_hash"], e["seed"]) for e in st.read_log()}
+    assert 3 <= len(finished) < 12
+    rows_before = {key: st.row_path(*key).stat().st_mtime_ns for key in finished}
+
+    assert main(_sweep_argv(out, "--workers", "2", "--resume")) == 0
+    log_entries = st.read_log()
+    keys = [(e["config_hash"], e["seed"]) for e in log_entries]
+    assert len(keys) == 12 and len(set(keys)) == 12          # every trial ran exactly once
+    assert {key: st.row_path(*key).stat().st_mtime_ns for key in finished} == rows_before
+    assert load_sweep(out).attrs["expected"] == 12
+
+    fresh = tmp_path / "fresh"
+    assert main(_sweep_argv(fresh, "--workers", "1")) == 0
+    assert (out / "trials.csv").read_bytes() == (fresh / "trials.csv").read_bytes()
+    assert store_digests(out) == store_digests(fresh)
+
+
+def test_ctrl_c_stops_with_one_line_and_exit_130(tmp_path):
+    import signal
+
+    out = tmp_path / "interrupted"
+    proc, os = _start_and_wait(_sweep_argv(out, "--workers", "2"), out / "log.jsonl", 1)
+    assert proc.poll() is None, "the sweep finished before it could be interrupted"
+    os.killpg(proc.pid, signal.SIGINT)               # what a terminal's Ctrl-C sends
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert stderr.strip().splitlines() == [
+        f"chasebook: interrupted; finished trials are kept in {out} (rerun with --resume to "
+        f"continue)"]
+    assert len(load_sweep(out)) >= 1                 # what finished is kept

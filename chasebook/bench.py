@@ -1,4 +1,5 @@
-"""Benchmark of training speed: ``python -m chasebook.bench [--quick] [--steps N]``.
+"""Benchmark of training speed: ``python -m chasebook.bench [--quick] [--steps N]``, and of
+sweeps: ``python -m chasebook.bench --sweep [--quick | --full] [--store DIR]``.
 
 Prints, at the paper's configuration and the book's default mesh, for a straightforward
 per-step, per-chaser loop (kept here as the baseline) and for the batched engine with 1, 10 and
@@ -15,11 +16,21 @@ A *unit evaluation* is one candidate action of a search against one Gaussian uni
 step, each of the two chasers searches its Q once for its move and once for max_a' Q(s', a'),
 each search visiting ``Mesh.candidates`` points, so one trial-step is
 ``2 * 2 * candidates * M`` unit evaluations whatever the method actually computes.
+
+``--sweep`` times :func:`chasebook.sweep.run_sweep` on a fixed grid (the headline
+configuration, eta in {0.1, 0.5} x anneal in {True, False}, 4 seeds, 200 episodes; ``--quick``:
+2 cells x 2 seeds x 20 episodes) with 1, 2 and all cores, against the same trials trained by
+:func:`chasebook.train_batch` and evaluated by :func:`chasebook.evaluate` directly (no store, no
+executor): trials per minute, training trial-steps per second, the overhead, and the peak
+memory the parent process traces for a sweep of 4x as many trials.  ``--sweep --full`` runs the
+reference grid of :func:`chasebook.sweep.reference_grid` (28 cells x 10 seeds x 1000 episodes)
+on all cores and prints its wall time and the summary per cell.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import resource
 import statistics
@@ -101,12 +112,128 @@ def _measure(fn, repeats: int):
     return statistics.median(times), min(times), value, peak
 
 
+def _load_average() -> str:
+    try:
+        return " ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:
+        return "n/a"
+
+
+def _training_steps(store, table) -> int:
+    from chasebook.io import load_result
+    from chasebook.sweep import SweepStore
+
+    st = SweepStore(store)
+    return int(sum(load_result(st.result_path(h, int(s))).steps.sum()
+                   for h, s in zip(table["config_hash"], table["seed"])))
+
+
+def sweep_benchmark(quick: bool, full: bool, store: str | None) -> int:
+    """``--sweep``: see the module docstring."""
+    import tempfile
+
+    from chasebook.evaluation import evaluate
+    from chasebook.sweep import Grid, reference_grid, run_sweep, summarize
+
+    cores = os.cpu_count() or 1
+    print(f"chasebook sweep benchmark -- {platform.machine()}, {cores} cores, numpy "
+          f"{np.__version__}; load average before: {_load_average()}")
+    if full:
+        grid, seeds = reference_grid(), list(range(10))
+        print(f"reference grid: {len(grid)} cells x {len(seeds)} seeds = "
+              f"{len(grid) * len(seeds)} trials, {grid.base.n_episodes} episodes, "
+              f"{cores} workers")
+        with tempfile.TemporaryDirectory() as tmp:
+            path = store or os.path.join(tmp, "reference")
+            start = time.perf_counter()
+            table = run_sweep(grid, seeds, store=path, workers=cores, progress=True)
+            wall = time.perf_counter() - start
+            steps = _training_steps(path, table)
+        a = table.attrs
+        print(f"\n{a['computed']} trials run ({a['reused']} from the store) in {wall:.1f} s "
+              f"= {wall / 60:.2f} min: {a['computed'] / wall * 60:.1f} trials/min, "
+              f"{steps / wall:.0f} training trial-steps/s ({steps} steps); load average "
+              f"after: {_load_average()}")
+        summary = summarize(table)
+        print(summary[["cell_name", "n", "mean", "ci_low", "ci_high", "collapse_rate"]]
+              .to_string(index=False, float_format=lambda x: f"{x:.2f}"))
+        return 0
+
+    if quick:
+        base = ChaseConfig.headline(n_episodes=20, max_steps=60)
+        grid = Grid.product(base, eta=[0.1, 0.5])
+        seeds = [0, 1]
+    else:
+        base = ChaseConfig.headline(n_episodes=200)
+        grid = Grid.product(base, eta=[0.1, 0.5], anneal=[True, False])
+        seeds = [0, 1, 2, 3]
+    n_trials = len(grid) * len(seeds)
+    print(f"grid: {len(grid)} cells ({', '.join(grid.names)}) x {len(seeds)} seeds = "
+          f"{n_trials} trials of {base.n_episodes} episodes, 200 evaluation episodes each\n")
+    # warm-up: compiled kernels load in this process
+    train_batch(base, [0], n_episodes=10)
+    rows = []
+    start = time.perf_counter()
+    steps = 0
+    for config in grid.configs:
+        for result in train_batch(config, seeds):
+            evaluate(result.agents(), 200, 2002, config)
+            steps += int(result.steps.sum())
+    direct = time.perf_counter() - start
+    rows.append(("train_batch + evaluate, no store", 1, direct))
+    for workers in sorted({1, 2, cores}):
+        with tempfile.TemporaryDirectory() as tmp:
+            start = time.perf_counter()
+            run_sweep(grid, seeds, store=os.path.join(tmp, "s"), workers=workers)
+            rows.append((f"run_sweep, {workers} worker{'s' if workers > 1 else ''}", workers,
+                         time.perf_counter() - start))
+    header = (f"{'method':<34}{'wall s':>8}{'trials/min':>12}{'trial-steps/s':>15}"
+              f"{'vs direct':>11}")
+    print(header)
+    print("-" * len(header))
+    for name, _, wall in rows:
+        print(f"{name:<34}{wall:>8.2f}{n_trials / wall * 60:>12.1f}{steps / wall:>15.0f}"
+              f"{wall / direct:>10.2f}x")
+    print("\n'vs direct' is wall time over the direct one-process loop: above 1 with one "
+          "worker is the store's overhead (files, checksums); with several workers it "
+          "includes starting the processes (each loads the compiled kernels).")
+
+    # memory: the parent's traced peak does not grow with the number of trials
+    tiny = Grid.product(ChaseConfig.headline(n_episodes=10, max_steps=5),
+                        eta=[0.1, 0.2, 0.3, 0.4])
+    print("\npeak memory traced in the parent process (tiny trials, 2 workers):")
+    for n_seeds in (2, 8, 32):
+        with tempfile.TemporaryDirectory() as tmp:
+            tracemalloc.start()
+            run_sweep(tiny, list(range(n_seeds)), store=os.path.join(tmp, "m"), workers=2,
+                      eval_episodes=2, batch=1)
+            _, peak = tracemalloc.get_traced_memory()
+            tracemalloc.stop()
+        print(f"  {len(tiny) * n_seeds:>4} trials: {peak / 2 ** 20:6.2f} MiB")
+    print(f"\nload average after: {_load_average()}")
+    return 0
+
+
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m chasebook.bench", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m chasebook.bench", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="tiny budget (CI smoke run)")
+    parser.add_argument("--sweep", action="store_true",
+                        help="benchmark sweeps (run_sweep) instead of the engine")
+    parser.add_argument("--full", action="store_true",
+                        help="with --sweep: the 28-cell reference grid, 10 seeds, 1000 "
+                        "episodes")
+    parser.add_argument("--store", default=None,
+                        help="with --sweep --full: keep (and resume) the store here")
     parser.add_argument("--steps", type=int, default=None, help="steps per episode")
     parser.add_argument("--repeats", type=int, default=None, help="timed repeats (median)")
     args = parser.parse_args(argv)
+    if (args.full or args.store) and not args.sweep:
+        parser.error("--full and --store go with --sweep")
+    if args.full and args.quick:
+        parser.error("--full and --quick exclude each other")
+    if args.sweep:
+        return sweep_benchmark(args.quick, args.full, args.store)
     steps = args.steps or (4 if args.quick else 40)
     repeats = args.repeats or (1 if args.quick else 3)
     big = 10 if args.quick else 100

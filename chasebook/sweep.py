@@ -672,8 +672,9 @@ def run_sweep(grid: Grid, seeds, *, store, executor: Executor | None = None,
             if bar is not None:
                 bar.update(1)
 
-    args = [(cell, s, (grid.configs[cell].to_dict(), s, eval_episodes, int(eval_seed), window))
-            for cell, s in todo]
+    # task arguments made as tasks are submitted (memory does not grow with the grid)
+    args = ((cell, s, (grid.configs[cell].to_dict(), s, eval_episodes, int(eval_seed), window))
+            for cell, s in todo)
     try:
         if executor is None and n_workers == 1:
             for cell, s, a in args:

@@ -488,3 +488,42 @@ def test_ctrl_c_stops_with_one_line_and_exit_130(tmp_path):
         f"chasebook: interrupted; finished trials are kept in {out} (rerun with --resume to "
         f"continue)"]
     assert len(load_sweep(out)) >= 1                 # what finished is kept
+
+
+# ---------------------------------------------------------------------------------- plots
+def test_heatmap_of_a_two_axis_grid_annotates_each_cell(reference):
+    from chasebook.plotting import plot_sweep_heatmap
+
+    _, table = reference
+    summary = summarize(table, n_boot=200)
+    fig = plot_sweep_heatmap(summary, "eta", "anneal", annotate="both")
+    ax = fig.axes[0]
+    image = ax.images[0].get_array()
+    assert image.shape == (2, 2) and not np.ma.is_masked(image)
+    texts = [t.get_text() for t in ax.texts]
+    assert len(texts) == 4
+    for r in summary.itertuples():
+        assert f"{r.mean:.1f}\n[{r.ci_low:.1f}, {r.ci_high:.1f}]\ncollapse " \
+               f"{r.collapse_rate:.0%}" in texts
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["0.3", "1"]
+    # a grid where one axis exists only for some cells: absent combinations stay blank
+    sub = summary[~((summary.eta == 1.0) & summary.anneal)]
+    fig = plot_sweep_heatmap(sub, "eta", ["anneal"], annotate="collapse")
+    assert np.ma.getmaskarray(fig.axes[0].images[0].get_array()).sum() == 1
+    with pytest.raises(ValueError, match="two cells"):
+        plot_sweep_heatmap(summary, "eta", "eta")
+    with pytest.raises(ValueError, match="no column"):
+        plot_sweep_heatmap(summary, "eta", "gamma")
+
+
+def test_curves_per_cell(reference):
+    from chasebook.plotting import plot_sweep_curves
+
+    store, _ = reference
+    curves = load_curves(store)
+    fig = plot_sweep_curves(curves, tiny_grid().names, window=10)
+    lines = fig.axes[0].get_lines()
+    assert len(lines) == 4
+    assert np.allclose(lines[2].get_ydata(), curves[2].mean(axis=0))
+    assert "eta=1.0 anneal=True (3 seeds)" in [t.get_text() for t in
+                                                fig.axes[0].get_legend().get_texts()]

@@ -10,3 +10,4 @@ from chasebook.plotting._learning import *  # noqa: F401,F403
 from chasebook.plotting._ngnet import *  # noqa: F401,F403
 from chasebook.plotting._qfunction import *  # noqa: F401,F403
 from chasebook.plotting._search import *  # noqa: F401,F403
+from chasebook.plotting._sweep import *  # noqa: F401,F403

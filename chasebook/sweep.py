@@ -39,10 +39,14 @@ one column per axis
     how often the windowed training steps climb back above 1.5, 2 and 3 times the best window
     reached so far (:func:`chasebook.experiments.relapse_count`; chapter 6 uses 2);
 ``collapsed``
-    the collapse flag: True when the last window is more than twice the best window
-    (``final_window_steps > 2 * best_window_steps``), i.e. the trial ends inside a 2x relapse,
-    having lost what it had learned.  A trial that never learned (best window near the step
-    cap) does not count as collapsed; look at ``eval_mean_steps`` for that;
+    the collapse flag: the trial had learned to capture -- some window of its training
+    averaged at most half the step cap (``best_window_steps <= max_steps / 2``) -- and lost
+    it: the trained pair, evaluated greedily, captures in fewer than half of the evaluation
+    episodes (``eval_capture_rate < 0.5``).  The evaluation (200 fresh episodes) decides, not
+    the last training window, whose ten episodes are too few to tell a collapse from noise
+    (a final window twice the best one is common in trials that evaluate well).  A trial that
+    never learned (no window at or below half the cap) is not counted as collapsed; its
+    ``eval_mean_steps`` shows it;
 ``alpha_floor_hits``
     how often an alpha_i hit ``alpha_floor`` during training (both chasers, all episodes);
 ``config_hash``
@@ -100,8 +104,9 @@ __all__ = ["Grid", "MEASURES", "TABLE_WINDOW", "SweepStore", "run_sweep", "load_
            "summarize", "axis_columns", "load_curves", "config_hash", "reference_grid",
            "STORE_FORMAT"]
 
-STORE_FORMAT = 1
-"""version of the store layout (manifest and rows)"""
+STORE_FORMAT = 2
+"""version of the store layout and of the measures (2: the collapse flag decided by the
+evaluation); a store of another version is refused"""
 
 TABLE_WINDOW = 10
 """episodes per window of the training measures (Fig. 3 averages over ten episodes)"""
@@ -113,8 +118,12 @@ MEASURES = ("final_window_steps", "best_window_steps", "final_window_std", "eval
 
 RELAPSE_FACTORS = {"relapses_1_5x": 1.5, "relapses_2x": 2.0, "relapses_3x": 3.0}
 
-COLLAPSE_FACTOR = 2.0
-"""a trial is *collapsed* when its last window exceeds this many times its best window"""
+COLLAPSE_LEARNED = 0.5
+"""a trial *had learned* when a training window averaged at most this fraction of the cap"""
+
+COLLAPSE_CAPTURE = 0.5
+"""a trained pair *has collapsed* when it captures in fewer than this fraction of the
+evaluation episodes (after having learned)"""
 
 _FLOAT_FORMAT = "%.12g"
 
@@ -360,7 +369,8 @@ def trial_measures(result, evaluation, window: int = TABLE_WINDOW) -> dict[str, 
            "eval_capture_rate": float(evaluation.capture_rate)}
     for col, factor in RELAPSE_FACTORS.items():
         row[col] = int(relapse_count(curve, factor))
-    row["collapsed"] = bool(final > COLLAPSE_FACTOR * best)
+    learned = best <= COLLAPSE_LEARNED * result.config.max_steps
+    row["collapsed"] = bool(learned and evaluation.capture_rate < COLLAPSE_CAPTURE)
     row["alpha_floor_hits"] = int(np.sum(result.alpha_floor_hits))
     return row
 

@@ -140,19 +140,26 @@ def test_table_columns_rows_and_measures(reference):
 
 def test_measures_on_a_hand_made_curve():
     class Fake:
+        config = ChaseConfig(max_steps=200)
         steps = np.array([100] * 10 + [20] * 10 + [50] * 10 + [10] * 10 + [35] * 10)
         alpha_floor_hits = np.array([1, 2] + [0] * 48)
 
     class Ev:
-        mean_steps, capture_rate = 12.5, 0.75
+        def __init__(self, capture_rate):
+            self.mean_steps, self.capture_rate = 12.5, capture_rate
 
-    m = trial_measures(Fake(), Ev())
-    # windows 100, 20, 50, 10, 35: best 10, final 35 > 2 * 10
+    m = trial_measures(Fake(), Ev(0.75))
+    # windows 100, 20, 50, 10, 35: best 10, final 35
     assert m["final_window_steps"] == 35 and m["best_window_steps"] == 10
     assert m["final_window_std"] == 0.0
     assert m["relapses_1_5x"] == 2 and m["relapses_2x"] == 2 and m["relapses_3x"] == 1
-    assert m["collapsed"] is True and m["alpha_floor_hits"] == 3
+    assert m["alpha_floor_hits"] == 3
     assert m["eval_mean_steps"] == 12.5 and m["eval_capture_rate"] == 0.75
+    # collapsed: learned (a window <= 100 = half the cap), then evaluates below 50 % capture
+    assert m["collapsed"] is False
+    assert trial_measures(Fake(), Ev(0.49))["collapsed"] is True
+    Fake.steps = np.where(Fake.steps < 101, 101, Fake.steps)      # never learned
+    assert trial_measures(Fake(), Ev(0.0))["collapsed"] is False
 
 
 def test_csv_is_deterministic_and_excludes_wall_time(reference, tmp_path):
@@ -404,6 +411,16 @@ def test_a_dask_local_cluster_gives_the_same_table(reference, tmp_path):
         executor = client.get_executor()
         table = run_sweep(tiny_grid(), [0, 1, 2], store=tmp_path / "dask", executor=executor,
                           batch=2, in_flight=4, **EVAL)
+        # the command line on the same scheduler
+        from chasebook.cli import main
+
+        assert main(["sweep", "--set", "eta=0.3,1.0", "--set", "anneal=True,False", "--seeds",
+                     "0-2", "--episodes", "20", "--eval-episodes", "10", "--set",
+                     "max_steps=40", "--out", str(tmp_path / "cli"), "--no-progress",
+                     "--scheduler", cluster.scheduler_address]) == 0
+    cli = pd.read_csv(tmp_path / "cli" / "trials.csv")
+    assert np.array_equal(cli["eval_mean_steps"], table["eval_mean_steps"])
+    assert np.array_equal(cli["final_window_steps"], table["final_window_steps"])
     assert table.attrs["computed"] == 12
     assert (tmp_path / "dask" / "trials.csv").read_bytes() == (store / "trials.csv").read_bytes()
     assert store_digests(tmp_path / "dask") == store_digests(store)

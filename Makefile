@@ -56,6 +56,7 @@ test: book chromium
 	CHASEBOOK_REQUIRE_BOOK=1 CHASEBOOK_QUICK=1 $(PY) -m pytest tests $(NBVAL_DIR) \
 	  --nbval-lax --nbval-current-env --nbval-cell-timeout=900 -p no:cacheprovider
 	$(PY) -m chasebook.bench --quick
+	$(PY) -m chasebook.bench --sweep --quick
 
 test-notebooks: install
 	$(PY) tools/notebooks.py $(NBVAL_DIR)

@@ -119,6 +119,13 @@ def _load_average() -> str:
         return "n/a"
 
 
+def _cpu_seconds() -> float:
+    """User + system CPU seconds of this process and of its finished child processes."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
 def _training_steps(store, table) -> int:
     from chasebook.io import load_result
     from chasebook.sweep import SweepStore
@@ -145,15 +152,21 @@ def sweep_benchmark(quick: bool, full: bool, store: str | None) -> int:
               f"{cores} workers")
         with tempfile.TemporaryDirectory() as tmp:
             path = store or os.path.join(tmp, "reference")
+            cpu0 = _cpu_seconds()
             start = time.perf_counter()
             table = run_sweep(grid, seeds, store=path, workers=cores, progress=True)
             wall = time.perf_counter() - start
+            cpu = _cpu_seconds() - cpu0
             steps = _training_steps(path, table)
         a = table.attrs
+        n = max(a["computed"], 1)
         print(f"\n{a['computed']} trials run ({a['reused']} from the store) in {wall:.1f} s "
               f"= {wall / 60:.2f} min: {a['computed'] / wall * 60:.1f} trials/min, "
-              f"{steps / wall:.0f} training trial-steps/s ({steps} steps); load average "
-              f"after: {_load_average()}")
+              f"{steps / wall:.0f} training trial-steps/s ({steps} steps of all "
+              f"{len(table)} trials); load average after: {_load_average()}")
+        print(f"CPU time of this process and its workers: {cpu:.0f} s ({cpu / n:.2f} s per "
+              f"trial); on {cores} otherwise idle cores the {len(grid) * len(seeds)} trials "
+              f"would take about {cpu / n * len(grid) * len(seeds) / cores / 60:.1f} min")
         summary = summarize(table)
         print(summary[["cell_name", "n", "mean", "ci_low", "ci_high", "collapse_rate"]]
               .to_string(index=False, float_format=lambda x: f"{x:.2f}"))

@@ -381,7 +381,8 @@ def _run_task(config_dict: dict, seeds: list[int], eval_episodes: int, eval_seed
 
     Returns ``[(measures, wall_time_s, TrainResult), ...]`` in the order of ``seeds``.
     """
-    from chasebook import evaluate, train_batch
+    from chasebook.engine import train_batch
+    from chasebook.evaluation import evaluate
 
     config = ChaseConfig.from_dict(config_dict)
     results = train_batch(config, seeds)

@@ -104,9 +104,9 @@ __all__ = ["Grid", "MEASURES", "TABLE_WINDOW", "SweepStore", "run_sweep", "load_
            "summarize", "axis_columns", "load_curves", "config_hash", "reference_grid",
            "STORE_FORMAT"]
 
-STORE_FORMAT = 2
+STORE_FORMAT = 3
 """version of the store layout and of the measures (2: the collapse flag decided by the
-evaluation); a store of another version is refused"""
+evaluation; 3: the manifest keeps the axis order); a store of another version is refused"""
 
 TABLE_WINDOW = 10
 """episodes per window of the training measures (Fig. 3 averages over ten episodes)"""
@@ -268,12 +268,17 @@ class Grid:
         return f"Grid({len(self)} cells, axes {self.axes})"
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-serialisable form (base configuration and cells)."""
-        return {"base": self.base.to_dict(), "cells": [dict(c) for c in self.cells]}
+        """JSON-serialisable form (base configuration, axes in order, cells)."""
+        return {"base": self.base.to_dict(), "axes": list(self.axes),
+                "cells": [dict(c) for c in self.cells]}
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> "Grid":
-        return cls(ChaseConfig.from_dict(data["base"]), data["cells"])
+        """Rebuild a grid from :meth:`to_dict` (also after a JSON round trip that sorted the
+        cells' keys: the axis order is kept in ``axes``)."""
+        axes = list(data.get("axes", []))
+        cells = [{**{a: c[a] for a in axes if a in c}, **c} for c in data["cells"]]
+        return cls(ChaseConfig.from_dict(data["base"]), cells)
 
 
 def reference_grid(base: ChaseConfig | None = None) -> Grid:

@@ -91,8 +91,16 @@ def test_cells_with_the_same_configuration_are_refused():
 
 def test_grid_round_trips_through_json():
     grid = reference_grid(TINY)
-    again = Grid.from_dict(json.loads(json.dumps(grid.to_dict())))
+    again = Grid.from_dict(json.loads(json.dumps(grid.to_dict(), sort_keys=True)))
     assert again == grid and again.hashes == grid.hashes
+    assert again.axes == grid.axes and again.names == grid.names
+
+
+def test_a_loaded_store_keeps_the_axis_order(reference):
+    store, table = reference
+    loaded = load_sweep(store)
+    assert list(loaded.columns) == list(table.columns)
+    assert loaded.drop(columns="wall_time_s").equals(table.drop(columns="wall_time_s"))
 
 
 def test_parse_axis_and_seeds():

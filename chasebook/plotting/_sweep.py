@@ -122,7 +122,7 @@ def plot_sweep_curves(curves, names, *, window: int = 10, band: str | None = "mi
         raise ValueError(f"band must be 'minmax', 'std' or None, got {band!r}")
     if not curves:
         raise ValueError("no curves to plot")
-    fig, ax = _fig_ax(ax, (7, 4))
+    fig, ax = _fig_ax(ax, (9, 4))
     for k, (cell, c) in enumerate(curves.items()):
         c = np.asarray(c, dtype=float)
         if c.ndim != 2:
@@ -142,5 +142,5 @@ def plot_sweep_curves(curves, names, *, window: int = 10, band: str | None = "mi
     ax.set_ylabel(ylabel or f"steps to the goal (mean of {window} episodes)")
     ax.set_ylim(bottom=0)
     ax.set_title(title or f"Learning curves per cell (mean over seeds, band: {band})")
-    ax.legend(fontsize=8, loc="upper right")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     return fig

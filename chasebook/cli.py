@@ -160,6 +160,8 @@ def cmd_train(args) -> int:
 
 def cmd_sweep(args) -> int:
     """Every argument is checked (one-line error, exit 2) before any trial runs."""
+    from concurrent.futures import BrokenExecutor
+
     from chasebook.config import ChaseConfig
     from chasebook.sweep import Grid, SweepStore, parse_axis, parse_seeds, run_sweep, summarize
 
@@ -214,6 +216,11 @@ def cmd_sweep(args) -> int:
         print(f"chasebook: interrupted; finished trials are kept in {out} (rerun with "
               f"--resume to continue)", file=sys.stderr)
         return 130
+    except BrokenExecutor as exc:
+        print(f"chasebook: error: a worker process died ({exc or type(exc).__name__}); "
+              f"finished trials are kept in {out} (rerun with --resume to continue)",
+              file=sys.stderr)
+        return 1
     finally:
         if client is not None:
             client.close()

@@ -500,6 +500,32 @@ def test_a_killed_sweep_resumes_to_the_same_table_without_rerunning_a_trial(tmp_
     assert store_digests(out) == store_digests(fresh)
 
 
+def test_a_killed_worker_stops_the_sweep_with_one_line_and_resume_completes_it(tmp_path):
+    import signal
+    from pathlib import Path
+
+    from chasebook.cli import main
+
+    out = tmp_path / "worker"
+    proc, os = _start_and_wait(_sweep_argv(out, "--workers", "2"), out / "log.jsonl", 2)
+    assert proc.poll() is None, "the sweep finished before a worker could be killed"
+    children = Path(f"/proc/{proc.pid}/task/{proc.pid}/children")
+    if not children.exists():
+        proc.kill()
+        pytest.skip("needs Linux's /proc to find the worker processes")
+    workers = [int(pid) for pid in children.read_text().split()
+               if "resource_tracker" not in Path(f"/proc/{pid}/cmdline").read_text()]
+    os.kill(workers[0], signal.SIGKILL)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 1
+    err = stderr.strip().splitlines()
+    assert len(err) == 1 and "a worker process died" in err[0] and "--resume" in err[0]
+    done = len(SweepStore(out).read_log())
+    assert main(_sweep_argv(out, "--workers", "2", "--resume")) == 0
+    keys = [(e["config_hash"], e["seed"]) for e in SweepStore(out).read_log()]
+    assert len(keys) == 12 and len(set(keys)) == 12 and done < 12
+
+
 def test_ctrl_c_stops_with_one_line_and_exit_130(tmp_path):
     import signal
 

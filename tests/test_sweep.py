@@ -91,8 +91,16 @@ def test_cells_with_the_same_configuration_are_refused():
 
 def test_grid_round_trips_through_json():
     grid = reference_grid(TINY)
-    again = Grid.from_dict(json.loads(json.dumps(grid.to_dict())))
+    again = Grid.from_dict(json.loads(json.dumps(grid.to_dict(), sort_keys=True)))
     assert again == grid and again.hashes == grid.hashes
+    assert again.axes == grid.axes and again.names == grid.names
+
+
+def test_a_loaded_store_keeps_the_axis_order(reference):
+    store, table = reference
+    loaded = load_sweep(store)
+    assert list(loaded.columns) == list(table.columns)
+    assert loaded.drop(columns="wall_time_s").equals(table.drop(columns="wall_time_s"))
 
 
 def test_parse_axis_and_seeds():
@@ -140,19 +148,26 @@ def test_table_columns_rows_and_measures(reference):
 
 def test_measures_on_a_hand_made_curve():
     class Fake:
+        config = ChaseConfig(max_steps=200)
         steps = np.array([100] * 10 + [20] * 10 + [50] * 10 + [10] * 10 + [35] * 10)
         alpha_floor_hits = np.array([1, 2] + [0] * 48)
 
     class Ev:
-        mean_steps, capture_rate = 12.5, 0.75
+        def __init__(self, capture_rate):
+            self.mean_steps, self.capture_rate = 12.5, capture_rate
 
-    m = trial_measures(Fake(), Ev())
-    # windows 100, 20, 50, 10, 35: best 10, final 35 > 2 * 10
+    m = trial_measures(Fake(), Ev(0.75))
+    # windows 100, 20, 50, 10, 35: best 10, final 35
     assert m["final_window_steps"] == 35 and m["best_window_steps"] == 10
     assert m["final_window_std"] == 0.0
     assert m["relapses_1_5x"] == 2 and m["relapses_2x"] == 2 and m["relapses_3x"] == 1
-    assert m["collapsed"] is True and m["alpha_floor_hits"] == 3
+    assert m["alpha_floor_hits"] == 3
     assert m["eval_mean_steps"] == 12.5 and m["eval_capture_rate"] == 0.75
+    # collapsed: learned (a window <= 100 = half the cap), then evaluates below 50 % capture
+    assert m["collapsed"] is False
+    assert trial_measures(Fake(), Ev(0.49))["collapsed"] is True
+    Fake.steps = np.where(Fake.steps < 101, 101, Fake.steps)      # never learned
+    assert trial_measures(Fake(), Ev(0.0))["collapsed"] is False
 
 
 def test_csv_is_deterministic_and_excludes_wall_time(reference, tmp_path):
@@ -390,3 +405,176 @@ def test_cli_sweep_bad_arguments_are_one_line_errors(tmp_path, capsys, args, mes
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and message in err, err
     assert not out.exists()
+
+
+# ------------------------------------------------------------------------------ executors
+def test_a_dask_local_cluster_gives_the_same_table(reference, tmp_path):
+    distributed = pytest.importorskip(
+        "distributed", reason="Dask's distributed is not installed (pip install "
+        "'chasebook[dask]'; make install installs it)")
+    store, _ = reference
+    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
+                                  host="127.0.0.1", dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        executor = client.get_executor()
+        table = run_sweep(tiny_grid(), [0, 1, 2], store=tmp_path / "dask", executor=executor,
+                          batch=2, in_flight=4, **EVAL)
+        # the command line on the same scheduler
+        from chasebook.cli import main
+
+        assert main(["sweep", "--set", "eta=0.3,1.0", "--set", "anneal=True,False", "--seeds",
+                     "0-2", "--episodes", "20", "--eval-episodes", "10", "--set",
+                     "max_steps=40", "--out", str(tmp_path / "cli"), "--no-progress",
+                     "--scheduler", cluster.scheduler_address]) == 0
+    cli = pd.read_csv(tmp_path / "cli" / "trials.csv")
+    assert np.array_equal(cli["eval_mean_steps"], table["eval_mean_steps"])
+    assert np.array_equal(cli["final_window_steps"], table["final_window_steps"])
+    assert table.attrs["computed"] == 12
+    assert (tmp_path / "dask" / "trials.csv").read_bytes() == (store / "trials.csv").read_bytes()
+    assert store_digests(tmp_path / "dask") == store_digests(store)
+
+
+def test_any_executor_works_and_finish_order_does_not_matter(reference, tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
+    store, _ = reference
+    # threads finish in whatever order; batch 3 puts a whole cell in one task
+    with ThreadPoolExecutor(max_workers=3) as pool:
+        run_sweep(tiny_grid(), [2, 0, 1], store=tmp_path / "threads", executor=pool, batch=3,
+                  **EVAL)
+    a = pd.read_csv(tmp_path / "threads" / "trials.csv")
+    b = pd.read_csv(store / "trials.csv")
+    assert a.equals(b)
+
+
+# ---------------------------------------------------------------------------- interruption
+def _sweep_argv(out, *extra):
+    return ["sweep", "--set", "eta=0.3,1.0", "--set", "max_steps=60", "--seeds", "0-5",
+            "--episodes", "40", "--eval-episodes", "10", "--batch", "1", "--no-progress",
+            "--out", str(out), *extra]
+
+
+def _start_and_wait(argv, log, at_least):
+    import os
+    import subprocess
+    import sys
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "chasebook.cli", *argv],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if log.exists() and len(log.read_text().splitlines()) >= at_least:
+            break
+        time.sleep(0.01)
+    return proc, os
+
+
+def test_a_killed_sweep_resumes_to_the_same_table_without_rerunning_a_trial(tmp_path):
+    import signal
+
+    from chasebook.cli import main
+
+    out = tmp_path / "killed"
+    log = out / "log.jsonl"
+    proc, os = _start_and_wait(_sweep_argv(out, "--workers", "2"), log, 3)
+    assert proc.poll() is None, "the sweep finished before it could be killed"
+    os.killpg(proc.pid, signal.SIGKILL)              # the process and its workers, at once
+    proc.wait(timeout=30)
+    st = SweepStore(out)
+    finished = {(e["config_hash"], e["seed"]) for e in st.read_log()}
+    assert 3 <= len(finished) < 12
+    rows_before = {key: st.row_path(*key).stat().st_mtime_ns for key in finished}
+
+    assert main(_sweep_argv(out, "--workers", "2", "--resume")) == 0
+    log_entries = st.read_log()
+    keys = [(e["config_hash"], e["seed"]) for e in log_entries]
+    assert len(keys) == 12 and len(set(keys)) == 12          # every trial ran exactly once
+    assert {key: st.row_path(*key).stat().st_mtime_ns for key in finished} == rows_before
+    assert load_sweep(out).attrs["expected"] == 12
+
+    fresh = tmp_path / "fresh"
+    assert main(_sweep_argv(fresh, "--workers", "1")) == 0
+    assert (out / "trials.csv").read_bytes() == (fresh / "trials.csv").read_bytes()
+    assert store_digests(out) == store_digests(fresh)
+
+
+def test_a_killed_worker_stops_the_sweep_with_one_line_and_resume_completes_it(tmp_path):
+    import signal
+    from pathlib import Path
+
+    from chasebook.cli import main
+
+    out = tmp_path / "worker"
+    proc, os = _start_and_wait(_sweep_argv(out, "--workers", "2"), out / "log.jsonl", 2)
+    assert proc.poll() is None, "the sweep finished before a worker could be killed"
+    children = Path(f"/proc/{proc.pid}/task/{proc.pid}/children")
+    if not children.exists():
+        proc.kill()
+        pytest.skip("needs Linux's /proc to find the worker processes")
+    workers = [int(pid) for pid in children.read_text().split()
+               if "resource_tracker" not in Path(f"/proc/{pid}/cmdline").read_text()]
+    os.kill(workers[0], signal.SIGKILL)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 1
+    err = stderr.strip().splitlines()
+    assert len(err) == 1 and "a worker process died" in err[0] and "--resume" in err[0]
+    done = len(SweepStore(out).read_log())
+    assert main(_sweep_argv(out, "--workers", "2", "--resume")) == 0
+    keys = [(e["config_hash"], e["seed"]) for e in SweepStore(out).read_log()]
+    assert len(keys) == 12 and len(set(keys)) == 12 and done < 12
+
+
+def test_ctrl_c_stops_with_one_line_and_exit_130(tmp_path):
+    import signal
+
+    out = tmp_path / "interrupted"
+    proc, os = _start_and_wait(_sweep_argv(out, "--workers", "2"), out / "log.jsonl", 1)
+    assert proc.poll() is None, "the sweep finished before it could be interrupted"
+    os.killpg(proc.pid, signal.SIGINT)               # what a terminal's Ctrl-C sends
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert stderr.strip().splitlines() == [
+        f"chasebook: interrupted; finished trials are kept in {out} (rerun with --resume to "
+        f"continue)"]
+    assert len(load_sweep(out)) >= 1                 # what finished is kept
+
+
+# ---------------------------------------------------------------------------------- plots
+def test_heatmap_of_a_two_axis_grid_annotates_each_cell(reference):
+    from chasebook.plotting import plot_sweep_heatmap
+
+    _, table = reference
+    summary = summarize(table, n_boot=200)
+    fig = plot_sweep_heatmap(summary, "eta", "anneal", annotate="both")
+    ax = fig.axes[0]
+    image = ax.images[0].get_array()
+    assert image.shape == (2, 2) and not np.ma.is_masked(image)
+    texts = [t.get_text() for t in ax.texts]
+    assert len(texts) == 4
+    for r in summary.itertuples():
+        assert f"{r.mean:.1f}\n[{r.ci_low:.1f}, {r.ci_high:.1f}]\ncollapse " \
+               f"{r.collapse_rate:.0%}" in texts
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["0.3", "1"]
+    # a grid where one axis exists only for some cells: absent combinations stay blank
+    sub = summary[~((summary.eta == 1.0) & summary.anneal)]
+    fig = plot_sweep_heatmap(sub, "eta", ["anneal"], annotate="collapse")
+    assert np.ma.getmaskarray(fig.axes[0].images[0].get_array()).sum() == 1
+    with pytest.raises(ValueError, match="two cells"):
+        plot_sweep_heatmap(summary, "eta", "eta")
+    with pytest.raises(ValueError, match="no column"):
+        plot_sweep_heatmap(summary, "eta", "gamma")
+
+
+def test_curves_per_cell(reference):
+    from chasebook.plotting import plot_sweep_curves
+
+    store, _ = reference
+    curves = load_curves(store)
+    fig = plot_sweep_curves(curves, tiny_grid().names, window=10)
+    lines = fig.axes[0].get_lines()
+    assert len(lines) == 4
+    assert np.allclose(lines[2].get_ydata(), curves[2].mean(axis=0))
+    assert "eta=1.0 anneal=True (3 seeds)" in [t.get_text() for t in
+                                                fig.axes[0].get_legend().get_texts()]

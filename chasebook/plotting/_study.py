@@ -4,25 +4,27 @@ learning curves of chosen cells (data from :mod:`chasebook.study`)."""
 from __future__ import annotations
 
 import numpy as np
-from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
+
+from chasebook.plotting._sweep import plot_sweep_heatmap
 
 __all__ = ["plot_annealing_map", "plot_relapse_maps", "plot_cell_curves"]
 
 
 def _grid(summary, column):
-    """(etas, gammas, values (eta, gamma)) of one summary column."""
-    etas = sorted(set(summary["eta"]))
-    gammas = sorted(set(summary["gamma"]))
-    values = np.full((len(etas), len(gammas)), np.nan)
+    """(etas, schedules, values (eta, schedule)) of one summary column, in the order
+    :func:`plot_sweep_heatmap` draws them (eta as it comes, schedules sorted by name)."""
+    etas = list(dict.fromkeys(summary["eta"]))
+    schedules = sorted(set(summary["schedule"]))
+    values = np.full((len(etas), len(schedules)), np.nan)
     for _, row in summary.iterrows():
-        values[etas.index(row["eta"]), gammas.index(row["gamma"])] = row[column]
-    return etas, gammas, values
+        values[etas.index(row["eta"]), schedules.index(row["schedule"])] = row[column]
+    return etas, schedules, values
 
 
-def _schedule_ticks(ax, gammas) -> None:
-    ax.set_xticks(range(len(gammas)))
-    ax.set_xticklabels(["constant" if g == 1.0 else f"γ = {g:g}" for g in gammas])
+def _schedule_ticks(ax, schedules) -> None:
+    ax.set_xticks(range(len(schedules)))
+    ax.set_xticklabels(schedules)
     ax.set_xlabel("schedule of the learning coefficient")
 
 
@@ -37,80 +39,52 @@ def _text_colour(image, value) -> str:
     return "black" if 0.299 * r + 0.587 * g + 0.114 * b > 0.5 else "white"
 
 
-def plot_annealing_map(summary, *, title: str | None = None, max_steps: float = 200.0,
-                       heuristic: float | None = None) -> Figure:
-    """The map: mean evaluated steps per cell (colour, log scale) with its 95 % interval
-    written in, and the number of collapsed trials per cell.
+def plot_annealing_map(summary, *, title: str | None = None) -> Figure:
+    """The map: mean evaluated steps per cell with its 95 % interval written in
+    (:func:`plot_sweep_heatmap`), and the number of collapsed trials per cell.
 
-    ``summary`` is :func:`chasebook.study.map_summary` (columns ``eta``, ``gamma``, ``mean``,
-    ``ci_low``, ``ci_high``, ``collapses``, ``n``).
+    ``summary`` is :func:`chasebook.study.map_summary` (columns ``eta``, ``schedule``,
+    ``gamma``, ``mean``, ``ci_low``, ``ci_high``, ``collapses``, ``n``).
     """
-    etas, gammas, mean = _grid(summary, "mean")
-    _, _, low = _grid(summary, "ci_low")
-    _, _, high = _grid(summary, "ci_high")
-    _, _, collapses = _grid(summary, "collapses")
+    fig = Figure(figsize=(12, 0.62 * len(set(summary["eta"])) + 2.2), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2, width_ratios=[1.45, 1])
+    plot_sweep_heatmap(summary, "schedule", "eta", annotate="ci", ax=ax1,
+                       label="evaluated steps to capture (mean of trials)",
+                       title="evaluated steps, mean [95 % bootstrap interval]")
+    etas, gammas, collapses = _grid(summary, "collapses")
     _, _, n = _grid(summary, "n")
-    fig = Figure(figsize=(10.5, 0.55 * len(etas) + 2.2), layout="constrained")
-    ax1, ax2 = fig.subplots(1, 2, width_ratios=[1.35, 1])
-    lowest = max(1.0, float(np.nanmin(low)) * 0.9)
-    image = ax1.imshow(mean, cmap="viridis_r", norm=LogNorm(vmin=lowest, vmax=max_steps),
-                       origin="lower", aspect="auto")
-    for i in range(len(etas)):
-        for j in range(len(gammas)):
-            if np.isfinite(mean[i, j]):
-                ax1.text(j, i, f"{mean[i, j]:.1f}\n[{low[i, j]:.1f}, {high[i, j]:.1f}]",
-                         ha="center", va="center", fontsize=8,
-                         color=_text_colour(image, mean[i, j]))
-    bar = fig.colorbar(image, ax=ax1, shrink=0.9)
-    bar.set_label("evaluated steps to capture (mean of trials)")
-    if heuristic is not None:
-        bar.ax.axhline(heuristic, color="white", lw=2)
-    _schedule_ticks(ax1, gammas)
-    _eta_ticks(ax1, etas)
-    ax1.set_title("evaluated steps, mean [95 % bootstrap interval]")
-    image2 = ax2.imshow(collapses / n, cmap="Reds", vmin=0, vmax=1, origin="lower",
-                        aspect="auto")
+    image = ax2.imshow(collapses / n, cmap="Reds", vmin=0, vmax=1, aspect="auto")
     for i in range(len(etas)):
         for j in range(len(gammas)):
             if np.isfinite(collapses[i, j]):
                 ax2.text(j, i, f"{int(collapses[i, j])}/{int(n[i, j])}", ha="center",
                          va="center", fontsize=9,
-                         color=_text_colour(image2, collapses[i, j] / n[i, j]))
+                         color=_text_colour(image, collapses[i, j] / n[i, j]))
     _schedule_ticks(ax2, gammas)
     _eta_ticks(ax2, etas)
-    ax2.set_title("collapsed trials (last window > 2 × best)")
+    ax2.set_title("collapsed trials")
     for ax in (ax1, ax2):
         ax.tick_params(axis="x", labelsize=8)
+    ax1.set_xlabel("schedule of the learning coefficient")
+    ax1.set_ylabel(r"$\eta_0$")
     if title:
         fig.suptitle(title)
     return fig
 
 
 def plot_relapse_maps(summary, *, title: str | None = None) -> Figure:
-    """Relapses per trial at 1.5x, 2x and 3x the best window so far (one panel each, a shared
-    colour scale)."""
+    """Relapses per trial at 1.5x, 2x and 3x the best window so far, one heat map each
+    (:func:`plot_sweep_heatmap`)."""
     columns = {"relapses_1_5x_per_trial": "1.5 ×", "relapses_2x_per_trial": "2 ×",
                "relapses_3x_per_trial": "3 ×"}
-    grids = {c: _grid(summary, c) for c in columns}
-    top = max(float(np.nanmax(g[2])) for g in grids.values()) or 1.0
-    etas, gammas, _ = grids["relapses_2x_per_trial"]
-    fig = Figure(figsize=(11, 0.45 * len(etas) + 2.0), layout="constrained")
-    axes = fig.subplots(1, 3, sharey=True)
-    image = None
-    for ax, (col, label) in zip(axes, columns.items()):
-        _, _, values = grids[col]
-        image = ax.imshow(values, cmap="Oranges", vmin=0, vmax=top, origin="lower",
-                          aspect="auto")
-        for i in range(len(etas)):
-            for j in range(len(gammas)):
-                if np.isfinite(values[i, j]):
-                    ax.text(j, i, f"{values[i, j]:.1f}", ha="center", va="center",
-                            fontsize=8, color=_text_colour(image, values[i, j]))
-        _schedule_ticks(ax, gammas)
+    fig = Figure(figsize=(15, 0.5 * len(set(summary["eta"])) + 2.2), layout="constrained")
+    for ax, (col, label) in zip(fig.subplots(1, 3), columns.items()):
+        plot_sweep_heatmap(summary, "schedule", "eta", value=col, annotate=None, ax=ax,
+                           cmap="Oranges", label="relapses per trial (mean)",
+                           title=f"relapses above {label} the best so far")
         ax.tick_params(axis="x", labelsize=7, rotation=20)
-        ax.set_title(f"relapses above {label} the best so far")
-    _eta_ticks(axes[0], etas)
-    fig.colorbar(image, ax=axes, shrink=0.9).set_label("relapses per trial (mean)")
+        ax.set_xlabel("schedule")
+        ax.set_ylabel(r"$\eta_0$")
     if title:
         fig.suptitle(title)
     return fig

@@ -1,0 +1,94 @@
+"""The committed tables of the annealing study: regenerated in part byte for byte, and the
+claims the book makes about them.
+
+Chapters 6 and 8 compute every sentence about annealing from these tables; the tests below
+assert the same statements, so a regenerated table that changes the story fails here (and in
+the book's own cells) instead of silently changing the text.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from chasebook import ChaseConfig
+from chasebook import study
+from chasebook.sweep import Grid, run_sweep
+
+HEADLINE = ChaseConfig.headline()
+HEADLINE_GAMMA = HEADLINE.gamma if HEADLINE.anneal else 1.0
+
+
+@pytest.fixture(scope="module")
+def map_table():
+    return study.load_table("annealing_map")
+
+
+@pytest.fixture(scope="module")
+def rho_table():
+    return study.load_table("annealing_map_rho0.1")
+
+
+@pytest.fixture(scope="module")
+def cells(map_table):
+    return study.map_summary(map_table)
+
+
+@pytest.fixture(scope="module")
+def effects(map_table):
+    return study.annealing_effects(map_table)
+
+
+def _committed_line(name: str, **values) -> str:
+    """The committed CSV line of one trial, without its leading ``cell`` index."""
+    table = study.load_table(name)
+    mask = np.ones(len(table), dtype=bool)
+    for k, v in values.items():
+        mask &= table[k].to_numpy() == v
+    (index,) = np.flatnonzero(mask)
+    lines = study.table_path(name).read_text().splitlines()
+    return lines[1 + index].split(",", 1)[1]
+
+
+REGENERATED = {"eta": 0.3, "gamma": 1.0, "seed": 3}
+"""the trial regenerated from scratch (a cell whose trials learn quickly, so it takes seconds)"""
+
+
+def test_one_committed_trial_regenerates_byte_for_byte(tmp_path):
+    grid = Grid.product(HEADLINE, anneal=[True], eta=[REGENERATED["eta"]],
+                        gamma=[REGENERATED["gamma"]])
+    run_sweep(grid, [REGENERATED["seed"]], store=tmp_path / "store", workers=1)
+    fresh = (tmp_path / "store" / "trials.csv").read_text().splitlines()
+    assert fresh[0] == study.table_path("annealing_map").read_text().splitlines()[0]
+    assert fresh[1].split(",", 1)[1] == _committed_line("annealing_map", **REGENERATED)
+    curves = study.curves_table(tmp_path / "store")
+    committed = study.load_curves_table("annealing_map")
+    cell = int(study.load_table("annealing_map").query(
+        f"eta == {REGENERATED['eta']} and gamma == {REGENERATED['gamma']}")["cell"].iloc[0])
+    row = committed[cell][REGENERATED["seed"]]
+    assert np.array_equal(curves.iloc[0, 2:].to_numpy(dtype=float), row)
+
+
+def test_tables_have_ten_trials_per_cell_and_every_cell(map_table, rho_table):
+    for table, etas, gammas in ((map_table, study.MAP_ETAS, study.MAP_GAMMAS),
+                                (rho_table, study.MAP_ETAS, study.RHO_ROW_GAMMAS)):
+        counts = table.groupby(["eta", "gamma"])["seed"].apply(sorted)
+        assert len(counts) == len(etas) * len(gammas)
+        assert all(list(s) == list(range(10)) for s in counts)
+
+
+def test_curves_agree_with_the_tables(map_table):
+    """The committed curves give back each trial's final and best window and relapses."""
+    from chasebook.experiments import relapse_count
+
+    curves = study.load_curves_table("annealing_map")
+    for _, row in map_table.iterrows():
+        curve = curves[int(row["cell"])][int(row["seed"])]
+        assert curve[-1] == pytest.approx(row["final_window_steps"], abs=1e-9)
+        assert curve.min() == pytest.approx(row["best_window_steps"], abs=1e-9)
+        assert relapse_count(curve, 3.0) == row["relapses_3x"]
+
+
+def test_headline_is_the_rule_s_choice(cells):
+    choice = study.choose_headline(cells, HEADLINE.eta, HEADLINE_GAMMA)
+    assert (choice["eta"], choice["gamma"]) == (HEADLINE.eta, HEADLINE_GAMMA)

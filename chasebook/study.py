@@ -108,6 +108,10 @@ MAP_GAMMAS = (0.99, 0.996, 0.999, 1.0)
 
 MAP_SEEDS = "0-9"
 
+RHO_ROW_ETAS = (0.1, 0.3, 1.0)
+"""eta_0 of the paper's rho = 0.1 row: the paper's 0.1, and two larger steps (with rho = 0.1
+most trials of a small step run to the cap in most episodes, the costliest trials there are)"""
+
 RHO_ROW_GAMMAS = (0.996, 1.0)
 """schedules of the paper's rho = 0.1 row: the paper's gamma and the constant eta"""
 
@@ -126,7 +130,7 @@ def _values(values) -> str:
 TABLES: dict[str, str] = {
     "annealing_map": _sweep("headline", {"anneal": "True", "eta": _values(MAP_ETAS),
                                          "gamma": _values(MAP_GAMMAS)}, "annealing-map"),
-    "annealing_map_rho0.1": _sweep("paper", {"eta": _values(MAP_ETAS),
+    "annealing_map_rho0.1": _sweep("paper", {"eta": _values(RHO_ROW_ETAS),
                                              "gamma": _values(RHO_ROW_GAMMAS)},
                                    "annealing-map-rho0.1"),
 }
@@ -242,7 +246,8 @@ RELAPSE_COLUMNS = {"relapses_1_5x": 1.5, "relapses_2x": 2.0, "relapses_3x": 3.0}
 
 def _paired(table, column: str, eta: float, gamma: float, reference_gamma: float,
             seed: int) -> dict:
-    """Mean over seeds of (cell (eta, gamma) - cell (eta, reference_gamma)) of ``column``,
+    """Mean over seeds of (cell (eta, gamma) - cell (eta, reference_gamma)) of ``column``
+    (booleans count 0 or 1),
     paired by seed (both cells start from the same networks and worlds), with its 95 %
     bootstrap interval (:func:`chasebook.sweep.bootstrap_ci`)."""
     from chasebook.sweep import bootstrap_ci
@@ -276,9 +281,11 @@ def annealing_effects(table, seed: int = 0):
     interval; the collapse counts of both; and two verdicts:
 
     ``stability``
-        ``"more stable"`` if annealing has fewer relapses with the interval below 0 at *every*
-        threshold, ``"less stable"`` if more at every threshold, else ``"no clear
-        difference"`` (within the noise, or a conclusion that flips with the threshold);
+        ``"more stable"`` if annealing has fewer collapsed trials (the paired difference's
+        interval below 0), or fewer relapses with the interval below 0 at *every* threshold,
+        and neither measure says the opposite; ``"less stable"`` the other way round; else
+        ``"no clear difference"`` (within the noise, a conclusion that flips with the
+        threshold, or the two measures disagreeing);
     ``performance``
         ``"better"`` / ``"worse"`` if the evaluated steps' interval lies below / above 0
         (fewer / more steps to capture with annealing), else ``"no clear difference"``.
@@ -307,9 +314,14 @@ def annealing_effects(table, seed: int = 0):
                 signs.append(_sign(d))
             row["collapses_annealed"] = int(annealed["collapsed"].sum())
             row["collapses_constant"] = int(constant["collapsed"].sum())
-            row["stability"] = ("more stable" if all(s < 0 for s in signs) else
-                                "less stable" if all(s > 0 for s in signs) else
-                                "no clear difference")
+            lost = _paired(table, "collapsed", eta, gamma, 1.0, seed)
+            row.update({"collapsed_diff": lost["mean"], "collapsed_diff_low": lost["low"],
+                        "collapsed_diff_high": lost["high"]})
+            relapse = (-1 if all(s < 0 for s in signs) else 1 if all(s > 0 for s in signs)
+                       else 0)
+            votes = {relapse, _sign(lost)} - {0}
+            row["stability"] = ("more stable" if votes == {-1} else
+                                "less stable" if votes == {1} else "no clear difference")
             row["performance"] = {-1: "better", 1: "worse", 0: "no clear difference"}[
                 _sign(steps)]
             rows.append(row)
@@ -457,9 +469,10 @@ def verdicts(table, cells, rho_cells, effects, *, heuristic: float, random_steps
     less = effects[effects["stability"] == "less stable"]
     out.append({
         "claim": "annealing the learning coefficient stabilises learning (§2.4, Figs. 3-4)",
-        "criterion": "book's criterion: annealing has fewer relapses than the constant step of "
-                     "the same η₀, paired by seed, with the 95 % interval below 0 at 1.5 ×, 2 × "
-                     "and 3 × alike",
+        "criterion": "book's criterion: against the constant step of the same η₀, paired by "
+                     "seed, annealing has fewer collapsed trials, or fewer relapses at 1.5 ×, "
+                     "2 × and 3 × alike, with the 95 % interval below 0, and neither measure "
+                     "says the opposite",
         "evidence": f"more stable in {len(more)} of {len(effects)} (η₀, γ) pairs at ρ = 1, "
                     f"less stable in {len(less)}",
         "holds_for": _cells_text(more),

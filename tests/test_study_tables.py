@@ -71,7 +71,7 @@ def test_one_committed_trial_regenerates_byte_for_byte(tmp_path):
 
 def test_tables_have_ten_trials_per_cell_and_every_cell(map_table, rho_table):
     for table, etas, gammas in ((map_table, study.MAP_ETAS, study.MAP_GAMMAS),
-                                (rho_table, study.MAP_ETAS, study.RHO_ROW_GAMMAS)):
+                                (rho_table, study.RHO_ROW_ETAS, study.RHO_ROW_GAMMAS)):
         counts = table.groupby(["eta", "gamma"])["seed"].apply(sorted)
         assert len(counts) == len(etas) * len(gammas)
         assert all(list(s) == list(range(10)) for s in counts)

@@ -114,7 +114,8 @@ def test_gamma_one_is_the_constant_step_bit_for_bit():
 
 
 def test_commands_name_the_tables():
-    assert set(study.TABLES) == {"annealing_map", "annealing_map_rho0.1"}
+    assert set(study.TABLES) == {"annealing_map", "annealing_map_rho0.1",
+                                 *(f"sensitivity_{f}" for f in study.SENSITIVITY)}
     for name, command in study.TABLES.items():
         assert command.startswith("chasebook sweep ") and "--seeds 0-9" in command
     assert math.isclose(study.MAP_GAMMAS[-1], 1.0)

@@ -13,18 +13,19 @@ The public API:
 * :func:`save_agents`, :func:`load_agents`, :func:`save_result`, :func:`load_result`.
 """
 
-from chasebook.argmax import Mesh, brute_force_argmax, mesh_search, ngnet_mesh_search
+from chasebook._version import __version__
+from chasebook.argmax import brute_force_argmax, mesh_search, ngnet_mesh_search
 from chasebook.baselines import heuristic_policy, random_policy
 from chasebook.chase import AGENTS, ChaseEnv
 from chasebook.config import ChaseConfig
 from chasebook.engine import train_batch, train_many
 from chasebook.evaluation import EvalResult, evaluate, evaluate_policy
 from chasebook.io import load_agents, load_result, save_agents, save_result
+from chasebook.mesh import Mesh
 from chasebook.ngnet import NGnet
 from chasebook.qlearning import QAgent
 from chasebook.training import TrainResult, train
 
-__version__ = "0.1.0"
 __all__ = [
     "AGENTS", "ChaseConfig", "ChaseEnv", "EvalResult", "Mesh", "NGnet", "QAgent", "TrainResult",
     "brute_force_argmax", "evaluate", "evaluate_policy", "heuristic_policy", "load_agents",

@@ -1,4 +1,4 @@
-"""Numba kernel for :func:`chasebook.argmax.ngnet_mesh_search` (optional accelerator).
+"""Numba kernel for :func:`chasebook.argmax.ngnet_mesh_search` (the default search backend).
 
 :func:`ngnet_mesh_search_numba` runs the whole coarse-to-fine search of §3.3 for a stack of P
 NGnet Q-functions in one compiled call (all networks, all levels, no Python per level).
@@ -12,8 +12,8 @@ Agreement with the NumPy version
   counting as -inf, NaN as a maximum -- the semantics of ``np.argmax``.
 * The state exponents c_i are computed with NumPy's operations (including its pairwise sum),
   the shift is NumPy's (the largest x exponent of the level), and a level of a network is redone
-  in the log domain (a port of ``argmax._direct_grid``) exactly when NumPy's criterion fires: a
-  valid candidate with an unnormalised sum below 1e-250.
+  in the log domain (a port of NumPy's log-domain fallback) exactly when NumPy's criterion
+  fires: a valid candidate with an unnormalised sum below :data:`chasebook.mesh.UNDERFLOW`.
 * Values agree to a few 1e-15 of the weight scale max|w_i| (worst seen 7e-15 over 6000 random
   networks, |c_i| up to 1e5; 7e-14 relative to |Q| itself), not bitwise: the Gaussian factors
   come from a recurrence and the sums run in another order.  Hence actions are the same except
@@ -46,35 +46,24 @@ Everything is float64.  ``fastmath`` is used only for the dot products (``reasso
 vectorises them) and inside the exp (``contract``); globally it buys nothing measurable and
 breaks the agreement (candidates computed with FMA, -inf/NaN semantics).
 
-Threads
--------
-``parallel=True`` spreads the networks over numba's threads (each network is computed by the
-same operations whatever the chunking, so the results do not depend on it or on the thread
-count).  It is off by default: on 2 free cores it halves the time for P >= 20, but on a loaded
-machine (other processes competing for the cores) numba's OpenMP layer spins and a call can
-take 10-100x longer than the serial one.
-
 Compilation is cached (``cache=True``, in ``chasebook/__pycache__``): a fresh process pays
 about 0.5 s on the first call once the cache exists; the first compilation costs about 6 s of
-CPU for the serial kernel and 5 s more for the parallel one.
+CPU.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
-try:  # numba is an optional dependency
-    import numba
-    from numba import njit, prange
-except ImportError:  # pragma: no cover - exercised only without numba
-    numba = None
+from numba import njit
 
-from chasebook.argmax import _TINY, Mesh
-from chasebook.ngnet import _LOG_2PI
+from chasebook.mesh import UNDERFLOW, Mesh, StackSearch
+from chasebook.ngnet import LOG_2PI
 
-__all__ = ["available", "ngnet_mesh_search_numba"]
+__all__ = ["KernelMesh", "kernel_mesh", "search_into", "ngnet_mesh_search_numba", "pairwise_sum"]
 
 _TRUNC = 1e-300
 """Walks along an axis stop once the factor is below this (the remaining factors are zero)."""
@@ -88,390 +77,420 @@ _MAGIC_BITS = int(np.array([_MAGIC]).view(np.int64)[0])
 (_C2, _C3, _C4, _C5, _C6, _C7, _C8, _C9, _C10, _C11, _C12, _C13) = (
     1.0 / math.factorial(k) for k in range(2, 14))
 
-_MAX_THREADS = int(numba.config.NUMBA_NUM_THREADS) if numba is not None else 1
 
 
-def available() -> bool:
-    """Whether numba can be imported (and so :func:`ngnet_mesh_search_numba` can run)."""
-    return numba is not None
-
-
-if numba is not None:
-
-    @njit(cache=True, error_model="numpy")
-    def _pairwise_block(a, lo, n):
-        """Sum of a[lo:lo+n], n <= 128, in numpy's pairwise order (bitwise ``np.sum``)."""
-        if n < 8:
-            res = 0.0
-            for i in range(n):
-                res += a[lo + i]
-            return res
-        r0 = a[lo]
-        r1 = a[lo + 1]
-        r2 = a[lo + 2]
-        r3 = a[lo + 3]
-        r4 = a[lo + 4]
-        r5 = a[lo + 5]
-        r6 = a[lo + 6]
-        r7 = a[lo + 7]
-        i = 8
-        stop = n - n % 8
-        while i < stop:
-            r0 += a[lo + i]
-            r1 += a[lo + i + 1]
-            r2 += a[lo + i + 2]
-            r3 += a[lo + i + 3]
-            r4 += a[lo + i + 4]
-            r5 += a[lo + i + 5]
-            r6 += a[lo + i + 6]
-            r7 += a[lo + i + 7]
-            i += 8
-        res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-        while i < n:
+# ---------------------------------------------------------------- NumPy's pairwise sum
+# The same two functions stand in chasebook._numba_update: numba's cache does not notice a change
+# in a compiled function of another module, so neither module calls the other's.  A test ties
+# the copies together and to np.sum.
+@njit(cache=True, error_model="numpy")
+def _pairwise_block(a, lo, n):
+    """Sum of a[lo:lo+n], n <= 128, in NumPy's order (eight accumulators)."""
+    if n < 8:
+        res = 0.0
+        for i in range(n):
             res += a[lo + i]
-            i += 1
         return res
+    r0 = a[lo]
+    r1 = a[lo + 1]
+    r2 = a[lo + 2]
+    r3 = a[lo + 3]
+    r4 = a[lo + 4]
+    r5 = a[lo + 5]
+    r6 = a[lo + 6]
+    r7 = a[lo + 7]
+    i = 8
+    stop = n - n % 8
+    while i < stop:
+        r0 += a[lo + i]
+        r1 += a[lo + i + 1]
+        r2 += a[lo + i + 2]
+        r3 += a[lo + i + 3]
+        r4 += a[lo + i + 4]
+        r5 += a[lo + i + 5]
+        r6 += a[lo + i + 6]
+        r7 += a[lo + i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
 
-    @njit(cache=True, error_model="numpy")
-    def _pairwise_split(n):
-        n2 = n // 2
-        return n2 - n2 % 8
 
-    @njit(cache=True, error_model="numpy")
-    def _pairwise_1(a, lo, n):
-        if n <= 128:
-            return _pairwise_block(a, lo, n)
-        n2 = _pairwise_split(n)
-        return _pairwise_block(a, lo, n2) + _pairwise_block(a, lo + n2, n - n2)
+@njit(cache=True, error_model="numpy")
+def pairwise_sum(a, lo, n):
+    """Sum of a[lo:lo+n] in NumPy's pairwise order for any n (bitwise ``np.sum`` of a
+    contiguous float64 row): blocks of at most 128 terms, each longer range split at
+    ``n // 2 - (n // 2) % 8``.  The recursion runs on an explicit stack (numba cannot cache
+    recursive functions)."""
+    if n <= 128:
+        return _pairwise_block(a, lo, n)
+    starts = np.empty(64, dtype=np.int64)
+    counts = np.empty(64, dtype=np.int64)
+    stage = np.empty(64, dtype=np.int64)      # 0: not split, 1: left half pending, 2: right
+    left = np.empty(64)
+    depth = 0
+    starts[0] = lo
+    counts[0] = n
+    stage[0] = 0
+    while True:
+        m = counts[depth]
+        if m > 128:                            # split: the left half first
+            half = m // 2
+            half -= half % 8
+            stage[depth] = 1
+            depth += 1
+            starts[depth] = starts[depth - 1]
+            counts[depth] = half
+            continue
+        value = _pairwise_block(a, starts[depth], m)
+        while True:                            # hand the value to the ranges above
+            if depth == 0:
+                return value
+            depth -= 1
+            if stage[depth] == 1:              # left half done: start the right half
+                left[depth] = value
+                stage[depth] = 2
+                half = counts[depth] // 2
+                half -= half % 8
+                depth += 1
+                starts[depth] = starts[depth - 1] + half
+                counts[depth] = counts[depth - 1] - half
+                break
+            value = left[depth] + value        # both halves done
 
-    @njit(cache=True, error_model="numpy")
-    def _pairwise_2(a, lo, n):
-        if n <= 128:
-            return _pairwise_block(a, lo, n)
-        n2 = _pairwise_split(n)
-        return _pairwise_1(a, lo, n2) + _pairwise_1(a, lo + n2, n - n2)
 
-    @njit(cache=True, error_model="numpy")
-    def _pairwise_sum(a, lo, n):
-        """numpy's pairwise sum, unrolled to three levels of splitting (bitwise ``np.sum`` for
-        n up to about 900); numba cannot cache recursive functions safely."""
-        if n <= 128:
-            return _pairwise_block(a, lo, n)
-        n2 = _pairwise_split(n)
-        return _pairwise_2(a, lo, n2) + _pairwise_2(a, lo + n2, n - n2)
+@njit(cache=True, error_model="numpy")
+def _state_exponent(state_x, centres, alphas, c):
+    """c_i of ``argmax._state_exponent`` for one network, in the same operations."""
+    m = centres.shape[0]
+    n_in = centres.shape[1]
+    ns = state_x.shape[0]
+    sq = np.empty(ns)
+    half_n = 0.5 * n_in
+    for i in range(m):
+        for d in range(ns):
+            diff = state_x[d] - centres[i, d]
+            sq[d] = diff * diff
+        s = pairwise_sum(sq, 0, ns)
+        c[i] = half_n * (math.log(alphas[i]) - LOG_2PI) - (0.5 * alphas[i]) * s
 
-    @njit(cache=True, error_model="numpy")
-    def _state_exponent(state_x, centres, alphas, c):
-        """c_i of ``argmax._state_exponent`` for one network, in the same operations."""
-        m = centres.shape[0]
-        n_in = centres.shape[1]
-        ns = state_x.shape[0]
-        sq = np.empty(ns)
-        half_n = 0.5 * n_in
-        for i in range(m):
-            for d in range(ns):
-                diff = state_x[d] - centres[i, d]
-                sq[d] = diff * diff
-            s = _pairwise_sum(sq, 0, ns)
-            c[i] = half_n * (math.log(alphas[i]) - _LOG_2PI) - (0.5 * alphas[i]) * s
+@njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
+def _dot2(xw, x, y, m):
+    """(sum_i xw_i y_i, sum_i x_i y_i); reassociated so that LLVM vectorises it."""
+    num = 0.0
+    den = 0.0
+    for i in range(m):
+        num += xw[i] * y[i]
+        den += x[i] * y[i]
+    return num, den
 
-    @njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
-    def _dot2(xw, x, y, m):
-        """(sum_i xw_i y_i, sum_i x_i y_i); reassociated so that LLVM vectorises it."""
-        num = 0.0
-        den = 0.0
-        for i in range(m):
-            num += xw[i] * y[i]
-            den += x[i] * y[i]
-        return num, den
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _vexp(x, out, tbuf, sbuf, k):
+    """out[:k] = exp(x[:k]) for x <= 0, vectorised; max error 1 ulp; 0 below -708.
 
-    @njit(cache=True, error_model="numpy", fastmath={"contract"})
-    def _vexp(x, out, tbuf, sbuf, k):
-        """out[:k] = exp(x[:k]) for x <= 0, vectorised; max error 1 ulp; 0 below -708.
+    Cody-Waite reduction x = n ln2 + r, |r| <= ln2/2, degree-13 Taylor polynomial for
+    exp(r) (truncation error < 5e-18), and 2^n built from the exponent bits.
+    """
+    tb = tbuf.view(np.int64)
+    for i in range(k):
+        xi = x[i]
+        xi = xi if not (xi < -708.0) else -708.0     # NaN passes through
+        t = xi * _LOG2E + _MAGIC
+        nf = t - _MAGIC
+        r = (xi - nf * _LN2_HI) - nf * _LN2_LO
+        p = _C13
+        p = p * r + _C12
+        p = p * r + _C11
+        p = p * r + _C10
+        p = p * r + _C9
+        p = p * r + _C8
+        p = p * r + _C7
+        p = p * r + _C6
+        p = p * r + _C5
+        p = p * r + _C4
+        p = p * r + _C3
+        p = p * r + _C2
+        p = p * r + 1.0
+        p = p * r + 1.0
+        out[i] = p
+        tbuf[i] = t
+    sb = sbuf.view(np.int64)
+    for i in range(k):
+        sb[i] = (tb[i] - _MAGIC_BITS + 1023) << 52
+    for i in range(k):
+        v = out[i] * sbuf[i]
+        out[i] = v if not (x[i] < -708.0) else 0.0
 
-        Cody-Waite reduction x = n ln2 + r, |r| <= ln2/2, degree-13 Taylor polynomial for
-        exp(r) (truncation error < 5e-18), and 2^n built from the exponent bits.
-        """
-        tb = tbuf.view(np.int64)
-        for i in range(k):
-            xi = x[i]
-            xi = xi if not (xi < -708.0) else -708.0     # NaN passes through
-            t = xi * _LOG2E + _MAGIC
-            nf = t - _MAGIC
-            r = (xi - nf * _LN2_HI) - nf * _LN2_LO
-            p = _C13
-            p = p * r + _C12
-            p = p * r + _C11
-            p = p * r + _C10
-            p = p * r + _C9
-            p = p * r + _C8
-            p = p * r + _C7
-            p = p * r + _C6
-            p = p * r + _C5
-            p = p * r + _C4
-            p = p * r + _C3
-            p = p * r + _C2
-            p = p * r + 1.0
-            p = p * r + 1.0
-            out[i] = p
-            tbuf[i] = t
-        sb = sbuf.view(np.int64)
-        for i in range(k):
-            sb[i] = (tb[i] - _MAGIC_BITS + 1023) << 52
-        for i in range(k):
-            v = out[i] * sbuf[i]
-            out[i] = v if not (x[i] < -708.0) else 0.0
+@njit(cache=True, error_model="numpy")
+def _walk_x(out, outw, w, j0, amp, rho, sig, q2, n, m):
+    """out[j, i] = amp_i exp(l_i(j) - l_i(j0_i)) along x by the outward recurrence, and
+    outw = out * w.
 
-    @njit(cache=True, error_model="numpy")
-    def _walk_x(out, outw, w, j0, amp, rho, sig, q2, n, m):
-        """out[j, i] = amp_i exp(l_i(j) - l_i(j0_i)) along x by the outward recurrence, and
-        outw = out * w.
+    From the grid point j0_i nearest the peak, upward ``e <- e r, r <- r q2`` starting from
+    r = rho_i, downward likewise from r = sig_i; all ratios are <= 1.  Factors below 1e-300
+    are set to zero (so are the later ones of the walk: they are smaller still).
+    """
+    for i in range(m):
+        a = amp[i]
+        jj = j0[i]
+        q = q2[i]
+        wi = w[i]
+        out[jj, i] = a
+        outw[jj, i] = a * wi
+        e = a
+        r = rho[i]
+        for j in range(jj + 1, n):
+            e *= r
+            r *= q
+            e = e if e >= _TRUNC else 0.0
+            out[j, i] = e
+            outw[j, i] = e * wi
+        e = a
+        r = sig[i]
+        for j in range(jj - 1, -1, -1):
+            e *= r
+            r *= q
+            e = e if e >= _TRUNC else 0.0
+            out[j, i] = e
+            outw[j, i] = e * wi
 
-        From the grid point j0_i nearest the peak, upward ``e <- e r, r <- r q2`` starting from
-        r = rho_i, downward likewise from r = sig_i; all ratios are <= 1.  Factors below 1e-300
-        are set to zero (so are the later ones of the walk: they are smaller still).
-        """
-        for i in range(m):
-            a = amp[i]
-            jj = j0[i]
-            q = q2[i]
-            wi = w[i]
-            out[jj, i] = a
-            outw[jj, i] = a * wi
-            e = a
-            r = rho[i]
-            for j in range(jj + 1, n):
-                e *= r
-                r *= q
-                e = e if e >= _TRUNC else 0.0
-                out[j, i] = e
-                outw[j, i] = e * wi
-            e = a
-            r = sig[i]
-            for j in range(jj - 1, -1, -1):
-                e *= r
-                r *= q
-                e = e if e >= _TRUNC else 0.0
-                out[j, i] = e
-                outw[j, i] = e * wi
+@njit(cache=True, error_model="numpy")
+def _walk_y(out, k0, rho, sig, q2, n, m):
+    """As :func:`_walk_x` along y, with peak value 1 and no weights."""
+    for i in range(m):
+        kk = k0[i]
+        q = q2[i]
+        out[kk, i] = 1.0
+        e = 1.0
+        r = rho[i]
+        for k in range(kk + 1, n):
+            e *= r
+            r *= q
+            e = e if e >= _TRUNC else 0.0
+            out[k, i] = e
+        e = 1.0
+        r = sig[i]
+        for k in range(kk - 1, -1, -1):
+            e *= r
+            r *= q
+            e = e if e >= _TRUNC else 0.0
+            out[k, i] = e
 
-    @njit(cache=True, error_model="numpy")
-    def _walk_y(out, k0, rho, sig, q2, n, m):
-        """As :func:`_walk_x` along y, with peak value 1 and no weights."""
-        for i in range(m):
-            kk = k0[i]
-            q = q2[i]
-            out[kk, i] = 1.0
-            e = 1.0
-            r = rho[i]
-            for k in range(kk + 1, n):
-                e *= r
-                r *= q
-                e = e if e >= _TRUNC else 0.0
-                out[k, i] = e
-            e = 1.0
-            r = sig[i]
-            for k in range(kk - 1, -1, -1):
-                e *= r
-                r *= q
-                e = e if e >= _TRUNC else 0.0
-                out[k, i] = e
-
-    @njit(cache=True, error_model="numpy")
-    def _direct_level(c, centres, alphas, weights, xs, ys, valid, q, lg):
-        """Log-domain Q on the valid points of the grid (port of ``argmax._direct_grid``)."""
-        n = xs.shape[0]
-        m = centres.shape[0]
-        nx = centres.shape[1] - 2
-        ny = nx + 1
-        for j in range(n):
-            for k in range(n):
-                if not valid[j, k]:
-                    continue
-                top = -np.inf
-                for i in range(m):
-                    dx = xs[j] - centres[i, nx]
-                    dy = ys[k] - centres[i, ny]
-                    v = c[i] - (0.5 * alphas[i]) * (dx * dx + dy * dy)
-                    lg[i] = v
-                    if v > top:
-                        top = v
-                num = 0.0
-                den = 0.0
-                for i in range(m):
-                    e = math.exp(lg[i] - top)
-                    num += e * weights[i]
-                    den += e
-                q[j, k] = num / den
-
-    @njit(cache=True, error_model="numpy")
-    def _search_range(lo, hi, state_x, centres, alphas, weights, offsets, radii, inside, mm2,
-                      path, info):
-        """The whole search for networks lo..hi-1 (one set of scratch arrays).
-
-        Writes path[l, p] (centre of circle l; path[-1] is the action), info[0, p] (the value)
-        and info[1, p] (how many levels fell back to the log domain).
-        """
-        n = offsets.shape[0]
-        m = centres.shape[1]
-        nx = centres.shape[2] - 2
-        ny = nx + 1
-        top = n - 1.0
-        c = np.empty(m)
-        ha = np.empty(m)
-        mux = np.empty(m)
-        muy = np.empty(m)
-        xs = np.empty(n)
-        ys = np.empty(n)
-        valid = np.empty((n, n), dtype=np.bool_)
-        q = np.empty((n, n))
-        xf = np.empty((n, m))      # x factor times the unit's peak value on the grid, row j
-        xwf = np.empty((n, m))     # the same times w_i
-        yf = np.empty((n, m))      # y factor (1 at the peak), row k
-        j0 = np.empty(m, dtype=np.int64)
-        k0 = np.empty(m, dtype=np.int64)
-        dx0 = np.empty(m)
-        dy0 = np.empty(m)
-        lx0 = np.empty(m)
-        args = np.empty(6 * m)     # exponents: peak, q2, up/down ratio x, up/down ratio y
-        ex = np.empty(6 * m)
-        tbuf = np.empty(6 * m)
-        sbuf = np.empty(6 * m)
-        lg = np.empty(m)
-        for p in range(lo, hi):
-            cen = centres[p]
-            alp = alphas[p]
-            wts = weights[p]
-            _state_exponent(state_x[p], cen, alp, c)
+@njit(cache=True, error_model="numpy")
+def _direct_level(c, centres, alphas, weights, xs, ys, valid, q, lg):
+    """Log-domain Q on the valid points of the grid (port of the NumPy search's fallback)."""
+    n = xs.shape[0]
+    m = centres.shape[0]
+    nx = centres.shape[1] - 2
+    ny = nx + 1
+    for j in range(n):
+        for k in range(n):
+            if not valid[j, k]:
+                continue
+            top = -np.inf
             for i in range(m):
-                ha[i] = 0.5 * alp[i]
-                mux[i] = cen[i, nx]
-                muy[i] = cen[i, ny]
-            cx = 0.0
-            cy = 0.0
-            path[0, p, 0] = cx
-            path[0, p, 1] = cy
-            best = -np.inf
-            info[1, p] = 0.0
-            for level in range(radii.shape[0]):
-                r = radii[level]
+                dx = xs[j] - centres[i, nx]
+                dy = ys[k] - centres[i, ny]
+                v = c[i] - (0.5 * alphas[i]) * (dx * dx + dy * dy)
+                lg[i] = v
+                if v > top:
+                    top = v
+            num = 0.0
+            den = 0.0
+            for i in range(m):
+                e = math.exp(lg[i] - top)
+                num += e * weights[i]
+                den += e
+            q[j, k] = num / den
+
+@njit(cache=True, error_model="numpy")
+def _search_range(lo, hi, state_x, centres, alphas, weights, offsets, radii, inside, mm2,
+                  path, info):
+    """The whole search for networks lo..hi-1 (one set of scratch arrays).
+
+    Writes path[l, p] (centre of circle l; path[-1] is the action), info[0, p] (the value)
+    and info[1, p] (how many levels fell back to the log domain).
+    """
+    n = offsets.shape[0]
+    m = centres.shape[1]
+    nx = centres.shape[2] - 2
+    ny = nx + 1
+    top = n - 1.0
+    c = np.empty(m)
+    ha = np.empty(m)
+    mux = np.empty(m)
+    muy = np.empty(m)
+    xs = np.empty(n)
+    ys = np.empty(n)
+    valid = np.empty((n, n), dtype=np.bool_)
+    q = np.empty((n, n))
+    xf = np.empty((n, m))      # x factor times the unit's peak value on the grid, row j
+    xwf = np.empty((n, m))     # the same times w_i
+    yf = np.empty((n, m))      # y factor (1 at the peak), row k
+    j0 = np.empty(m, dtype=np.int64)
+    k0 = np.empty(m, dtype=np.int64)
+    dx0 = np.empty(m)
+    dy0 = np.empty(m)
+    lx0 = np.empty(m)
+    args = np.empty(6 * m)     # exponents: peak, q2, up/down ratio x, up/down ratio y
+    ex = np.empty(6 * m)
+    tbuf = np.empty(6 * m)
+    sbuf = np.empty(6 * m)
+    lg = np.empty(m)
+    for p in range(lo, hi):
+        cen = centres[p]
+        alp = alphas[p]
+        wts = weights[p]
+        _state_exponent(state_x[p], cen, alp, c)
+        for i in range(m):
+            ha[i] = 0.5 * alp[i]
+            mux[i] = cen[i, nx]
+            muy[i] = cen[i, ny]
+        cx = 0.0
+        cy = 0.0
+        path[0, p, 0] = cx
+        path[0, p, 1] = cy
+        best = -np.inf
+        info[1, p] = 0.0
+        for level in range(radii.shape[0]):
+            r = radii[level]
+            for j in range(n):
+                xs[j] = cx + r * offsets[j]
+                ys[j] = cy + r * offsets[j]
+            for j in range(n):
+                xj2 = xs[j] * xs[j]
+                for k in range(n):
+                    valid[j, k] = inside[j, k] and (xj2 + ys[k] * ys[k] <= mm2)
+            h = 2.0 * r / (n - 1)
+            inv_h = 1.0 / h
+            # grid point nearest each unit's peak; shift = largest x exponent (as numpy)
+            shift = -np.inf
+            x0 = xs[0]
+            y0 = ys[0]
+            for i in range(m):
+                t = (mux[i] - x0) * inv_h + 0.5
+                t = t if t > 0.0 else 0.0          # also maps NaN to 0
+                jj = int(t if t < top else top)
+                t = (muy[i] - y0) * inv_h + 0.5
+                t = t if t > 0.0 else 0.0
+                kk = int(t if t < top else top)
+                j0[i] = jj
+                k0[i] = kk
+                d = xs[jj] - mux[i]
+                dx0[i] = d
+                dy0[i] = ys[kk] - muy[i]
+                v = c[i] - ha[i] * (d * d)
+                lx0[i] = v
+                shift = v if v > shift else shift
+            # six exponents per unit (all <= 0), one vectorised exp
+            for i in range(m):
+                a_i = ha[i]
+                dx = dx0[i]
+                dy = dy0[i]
+                args[i] = (lx0[i] - shift) - a_i * (dy * dy)
+                args[m + i] = -2.0 * a_i * (h * h)
+                u = -a_i * h * (2.0 * dx + h)
+                args[2 * m + i] = u if u < 0.0 else 0.0
+                u = -a_i * h * (h - 2.0 * dx)
+                args[3 * m + i] = u if u < 0.0 else 0.0
+                u = -a_i * h * (2.0 * dy + h)
+                args[4 * m + i] = u if u < 0.0 else 0.0
+                u = -a_i * h * (h - 2.0 * dy)
+                args[5 * m + i] = u if u < 0.0 else 0.0
+            _vexp(args, ex, tbuf, sbuf, 6 * m)
+            _walk_x(xf, xwf, wts, j0, ex[:m], ex[2 * m:3 * m], ex[3 * m:4 * m],
+                    ex[m:2 * m], n, m)
+            _walk_y(yf, k0, ex[4 * m:5 * m], ex[5 * m:], ex[m:2 * m], n, m)
+            low = False
+            for j in range(n):
+                for k in range(n):
+                    if valid[j, k]:
+                        num, den = _dot2(xwf[j], xf[j], yf[k], m)
+                        if den < UNDERFLOW:
+                            low = True
+                        q[j, k] = num / den
+            if low:
+                info[1, p] += 1.0
+                _direct_level(c, cen, alp, wts, xs, ys, valid, q, lg)
+            # first maximum in row-major order, invalid points as -inf (np.argmax)
+            bi = 0
+            bk = 0
+            best = q[0, 0] if valid[0, 0] else -np.inf
+            if not np.isnan(best):
+                done = False
                 for j in range(n):
-                    xs[j] = cx + r * offsets[j]
-                    ys[j] = cy + r * offsets[j]
-                for j in range(n):
-                    xj2 = xs[j] * xs[j]
                     for k in range(n):
-                        valid[j, k] = inside[j, k] and (xj2 + ys[k] * ys[k] <= mm2)
-                h = 2.0 * r / (n - 1)
-                inv_h = 1.0 / h
-                # grid point nearest each unit's peak; shift = largest x exponent (as numpy)
-                shift = -np.inf
-                x0 = xs[0]
-                y0 = ys[0]
-                for i in range(m):
-                    t = (mux[i] - x0) * inv_h + 0.5
-                    t = t if t > 0.0 else 0.0          # also maps NaN to 0
-                    jj = int(t if t < top else top)
-                    t = (muy[i] - y0) * inv_h + 0.5
-                    t = t if t > 0.0 else 0.0
-                    kk = int(t if t < top else top)
-                    j0[i] = jj
-                    k0[i] = kk
-                    d = xs[jj] - mux[i]
-                    dx0[i] = d
-                    dy0[i] = ys[kk] - muy[i]
-                    v = c[i] - ha[i] * (d * d)
-                    lx0[i] = v
-                    shift = v if v > shift else shift
-                # six exponents per unit (all <= 0), one vectorised exp
-                for i in range(m):
-                    a_i = ha[i]
-                    dx = dx0[i]
-                    dy = dy0[i]
-                    args[i] = (lx0[i] - shift) - a_i * (dy * dy)
-                    args[m + i] = -2.0 * a_i * (h * h)
-                    u = -a_i * h * (2.0 * dx + h)
-                    args[2 * m + i] = u if u < 0.0 else 0.0
-                    u = -a_i * h * (h - 2.0 * dx)
-                    args[3 * m + i] = u if u < 0.0 else 0.0
-                    u = -a_i * h * (2.0 * dy + h)
-                    args[4 * m + i] = u if u < 0.0 else 0.0
-                    u = -a_i * h * (h - 2.0 * dy)
-                    args[5 * m + i] = u if u < 0.0 else 0.0
-                _vexp(args, ex, tbuf, sbuf, 6 * m)
-                _walk_x(xf, xwf, wts, j0, ex[:m], ex[2 * m:3 * m], ex[3 * m:4 * m],
-                        ex[m:2 * m], n, m)
-                _walk_y(yf, k0, ex[4 * m:5 * m], ex[5 * m:], ex[m:2 * m], n, m)
-                low = False
-                for j in range(n):
-                    for k in range(n):
-                        if valid[j, k]:
-                            num, den = _dot2(xwf[j], xf[j], yf[k], m)
-                            if den < _TINY:
-                                low = True
-                            q[j, k] = num / den
-                if low:
-                    info[1, p] += 1.0
-                    _direct_level(c, cen, alp, wts, xs, ys, valid, q, lg)
-                # first maximum in row-major order, invalid points as -inf (np.argmax)
-                bi = 0
-                bk = 0
-                best = q[0, 0] if valid[0, 0] else -np.inf
-                if not np.isnan(best):
-                    done = False
-                    for j in range(n):
-                        for k in range(n):
-                            if (j == 0 and k == 0) or not valid[j, k]:
-                                continue
-                            v = q[j, k]
-                            if np.isnan(v):
-                                bi = j
-                                bk = k
-                                best = v
-                                done = True
-                                break
-                            if v > best:
-                                best = v
-                                bi = j
-                                bk = k
-                        if done:
+                        if (j == 0 and k == 0) or not valid[j, k]:
+                            continue
+                        v = q[j, k]
+                        if np.isnan(v):
+                            bi = j
+                            bk = k
+                            best = v
+                            done = True
                             break
-                cx = xs[bi]
-                cy = ys[bk]
-                path[level + 1, p, 0] = cx
-                path[level + 1, p, 1] = cy
-            info[0, p] = best
+                        if v > best:
+                            best = v
+                            bi = j
+                            bk = k
+                    if done:
+                        break
+            cx = xs[bi]
+            cy = ys[bk]
+            path[level + 1, p, 0] = cx
+            path[level + 1, p, 1] = cy
+        info[0, p] = best
 
-    @njit(cache=True, error_model="numpy")
-    def _search_serial(state_x, centres, alphas, weights, offsets, radii, inside, mm2, path,
-                       info):
-        _search_range(0, state_x.shape[0], state_x, centres, alphas, weights, offsets, radii,
-                      inside, mm2, path, info)
+@njit(cache=True, error_model="numpy")
+def _search_serial(state_x, centres, alphas, weights, offsets, radii, inside, mm2, path,
+                   info):
+    _search_range(0, state_x.shape[0], state_x, centres, alphas, weights, offsets, radii,
+                  inside, mm2, path, info)
 
-    @njit(cache=True, error_model="numpy", parallel=True)
-    def _search_parallel(state_x, centres, alphas, weights, offsets, radii, inside, mm2, path,
-                         info, chunks):
-        p = state_x.shape[0]
-        for b in prange(chunks):
-            _search_range(b * p // chunks, (b + 1) * p // chunks, state_x, centres, alphas,
-                          weights, offsets, radii, inside, mm2, path, info)
+
+class KernelMesh(NamedTuple):
+    """A :class:`~chasebook.mesh.Mesh` as the kernel takes it."""
+
+    offsets: np.ndarray
+    """mesh offsets in [-1, 1], (n,) float64"""
+    radii: np.ndarray
+    """radii of the circles, (levels,) float64"""
+    inside: np.ndarray
+    """mesh points inside the unit circle, (n, n) bool"""
+    max_move_sq: float
+    """max_move ** 2"""
 
 
 _MESHES: dict = {}
-"""id(mesh) -> (mesh, offsets, radii, inside, max_move^2): the mesh's arrays as the kernel takes
-them (the mesh is kept so that its id stays valid)."""
+"""id(mesh) -> (mesh, KernelMesh) (the mesh is kept so that its id stays valid)"""
 
 
-def _mesh_arrays(mesh: Mesh):
+def kernel_mesh(mesh: Mesh) -> KernelMesh:
+    """The arrays of ``mesh`` as the kernel takes them (built once per mesh, then reused)."""
     entry = _MESHES.get(id(mesh))
     if entry is None or entry[0] is not mesh:
         if len(_MESHES) > 64:
             _MESHES.clear()
-        entry = (mesh, np.ascontiguousarray(mesh.offsets, dtype=np.float64),
-                 np.asarray(mesh.radii, dtype=np.float64),
-                 np.ascontiguousarray(mesh.inside, dtype=np.bool_), mesh.max_move ** 2)
+        entry = (mesh, KernelMesh(np.ascontiguousarray(mesh.offsets, dtype=np.float64),
+                                  np.asarray(mesh.radii, dtype=np.float64),
+                                  np.ascontiguousarray(mesh.inside, dtype=np.bool_),
+                                  mesh.max_move ** 2))
         _MESHES[id(mesh)] = entry
-    return entry[1:]
+    return entry[1]
+
+
+def search_into(state_x, centres, alphas, weights, kmesh: KernelMesh, path, info) -> None:
+    """The search of P networks into caller-owned buffers, without checks (the engine's call).
+
+    All arrays must be C-contiguous float64: ``state_x`` (P, N - 2), ``centres`` (P, M, N),
+    ``alphas`` and ``weights`` (P, M); writes ``path`` (levels + 1, P, 2), the circle centres with
+    the actions in ``path[-1]``, and ``info`` (2, P): the values and how many levels were redone
+    in the log domain.  :func:`ngnet_mesh_search_numba` is the checked call.
+    """
+    _search_serial(state_x, centres, alphas, weights, kmesh.offsets, kmesh.radii, kmesh.inside,
+                   kmesh.max_move_sq, path, info)
 
 
 def _as_f64(a) -> np.ndarray:
@@ -480,11 +499,32 @@ def _as_f64(a) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float64)
 
 
-def _run(state_x, centres, alphas, weights, mesh: Mesh, parallel: bool = False):
-    """Checked call of the kernel: returns ``path`` (levels + 1, P, 2) and ``info`` (2, P)
-    = (values, number of levels redone in the log domain)."""
-    if numba is None:
-        raise RuntimeError("numba is not installed; use chasebook.argmax.ngnet_mesh_search")
+def ngnet_mesh_search_numba(state_x: np.ndarray, centres: np.ndarray, alphas: np.ndarray,
+                            weights: np.ndarray, mesh: Mesh) -> StackSearch:
+    """Compiled :func:`chasebook.argmax.ngnet_mesh_search`: same arguments and results.
+
+    Parameters
+    ----------
+    state_x : array (P, N - 2)
+        The (scaled) state part of the input, one per network.
+    centres, alphas : arrays (P, M, N), (P, M)
+        NGnet parameters of the P networks.
+    weights : array (P, M) (or (P, M, 1))
+        Scalar output weights.
+    mesh : Mesh
+
+    Returns
+    -------
+    StackSearch
+        ``actions`` (P, 2), the greedy action of each network (|a| <= mesh.max_move), bitwise the
+        NumPy version's except between candidates whose values are tied to rounding;
+        ``values`` (P,), Q(s, action), within ~1e-13 relative of the NumPy version's; ``path``,
+        the circle centres a_0, ..., a_n, each (P, 2).
+
+    References
+    ----------
+    §3.3 of Tamakoshi & Ishii (2002) (the search); eqs. 2-3 (the NGnet).
+    """
     state_x = _as_f64(state_x)
     centres = _as_f64(centres)
     alphas = _as_f64(alphas)
@@ -499,53 +539,9 @@ def _run(state_x, centres, alphas, weights, mesh: Mesh, parallel: bool = False):
     if alphas.shape != (p, m) or weights.shape != (p, m):
         raise ValueError(f"alphas and weights must have shape ({p}, {m}), got {alphas.shape} "
                          f"and {weights.shape}")
-    offsets, radii, inside, mm2 = _mesh_arrays(mesh)
-    path = np.empty((radii.shape[0] + 1, p, 2))
+    kmesh = kernel_mesh(mesh)
+    path = np.empty((kmesh.radii.shape[0] + 1, p, 2))
     info = np.empty((2, p))
     if p:
-        if parallel and p > 1:
-            _search_parallel(state_x, centres, alphas, weights, offsets, radii, inside, mm2,
-                             path, info, min(p, _MAX_THREADS))
-        else:
-            _search_serial(state_x, centres, alphas, weights, offsets, radii, inside, mm2,
-                           path, info)
-    return path, info
-
-
-def ngnet_mesh_search_numba(state_x: np.ndarray, centres: np.ndarray, alphas: np.ndarray,
-                            weights: np.ndarray, mesh: Mesh, return_path: bool = False, *,
-                            parallel: bool = False):
-    """Compiled :func:`chasebook.argmax.ngnet_mesh_search`: same arguments and results.
-
-    Parameters
-    ----------
-    state_x : array (P, N - 2)
-        The (scaled) state part of the input, one per network.
-    centres, alphas : arrays (P, M, N), (P, M)
-        NGnet parameters of the P networks.
-    weights : array (P, M) (or (P, M, 1))
-        Scalar output weights.
-    mesh : Mesh
-    return_path : bool
-        Also return the list of circle centres a_0, ..., a_n, each (P, 2).
-    parallel : bool
-        Spread the networks over numba's threads (see the module notes: worth it only when the
-        cores are free).  The results do not depend on it, nor on the number of threads.
-
-    Returns
-    -------
-    actions : array (P, 2)
-        Greedy action of each network (|a| <= mesh.max_move): bitwise the NumPy version's
-        except between candidates whose values are tied to rounding.
-    values : array (P,)
-        Q(s, action), within ~1e-13 relative of the NumPy version's.
-    path : list of arrays (P, 2), only if ``return_path``
-
-    References
-    ----------
-    §3.3 of Tamakoshi & Ishii (2002) (the search); eqs. 2-3 (the NGnet).
-    """
-    path, info = _run(state_x, centres, alphas, weights, mesh, parallel)
-    if return_path:
-        return path[-1].copy(), info[0], list(path)
-    return path[-1], info[0]
+        search_into(state_x, centres, alphas, weights, kmesh, path, info)
+    return StackSearch(path[-1].copy(), info[0], list(path))

@@ -25,83 +25,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from chasebook.ngnet import _LOG_2PI, log_gaussians
+from chasebook.backends import check_backend, search_backend
+from chasebook.mesh import UNDERFLOW, Mesh, StackSearch, disc_grid
+from chasebook.ngnet import log_gaussian_exponent, log_gaussians
 
 __all__ = [
     "Mesh",
     "SearchResult",
+    "StackSearch",
     "mesh_search",
     "ngnet_mesh_search",
     "ngnet_mesh_search_numpy",
-    "search_backend",
     "brute_force_argmax",
     "disc_grid",
 ]
-
-_TINY = 1e-250
-"""Below this unnormalised sum the factorised evaluation is redone in the log domain."""
-
-
-@dataclass(frozen=True)
-class Mesh:
-    """The square mesh laid over every search circle and the radii of the circles.
-
-    Parameters
-    ----------
-    points : int
-        Points per axis (odd keeps the circle's centre a candidate).
-    radii : tuple of float
-        Radii I_0, I_1, ... of the successive circles.
-    max_move : float
-        Candidates must satisfy |a| <= max_move.
-    """
-
-    points: int = 9
-    radii: tuple[float, ...] = (0.95, 0.2375, 0.059375, 0.01484375)
-    max_move: float = 1.0
-    offsets: np.ndarray = field(init=False, repr=False, compare=False)
-    inside: np.ndarray = field(init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.points, (int, np.integer)) or self.points < 3:
-            raise ValueError(f"mesh points must be an integer >= 3 (with 2 points per axis no "
-                             f"mesh point lies inside the circle), got {self.points!r}")
-        radii = tuple(float(r) for r in self.radii)
-        if not radii or not all(np.isfinite(r) and r > 0 for r in radii):
-            raise ValueError(f"radii must be a non-empty sequence of positive numbers, got "
-                             f"{self.radii!r}")
-        if not (np.isfinite(self.max_move) and self.max_move > 0):
-            raise ValueError(f"max_move must be positive, got {self.max_move!r}")
-        object.__setattr__(self, "radii", radii)
-        g = np.linspace(-1.0, 1.0, int(self.points))
-        object.__setattr__(self, "offsets", g)
-        inside = (g[:, None] ** 2 + g[None, :] ** 2) <= 1.0 + 1e-12
-        object.__setattr__(self, "inside", inside)
-
-    @classmethod
-    def from_config(cls, config) -> "Mesh":
-        """The mesh of a :class:`chasebook.ChaseConfig`."""
-        return cls(points=config.mesh_points, radii=config.search_radii,
-                   max_move=config.max_move)
-
-    @property
-    def candidates_per_level(self) -> int:
-        """Mesh points inside one circle (before the |a| <= max_move test)."""
-        return int(self.inside.sum())
-
-    @property
-    def candidates(self) -> int:
-        """Candidate points over all levels (the count used for 'unit evaluations')."""
-        return self.candidates_per_level * len(self.radii)
-
-    def level_points(self, centre: np.ndarray, level: int) -> tuple[np.ndarray, np.ndarray]:
-        """Grid coordinates (..., n) of level ``level`` around ``centre`` (..., 2), and the
-        validity mask (..., n, n): inside the circle and inside the action disc."""
-        r = self.radii[level]
-        xs = centre[..., 0:1] + r * self.offsets
-        ys = centre[..., 1:2] + r * self.offsets
-        in_disc = (xs[..., :, None] ** 2 + ys[..., None, :] ** 2) <= self.max_move ** 2
-        return xs, ys, in_disc & self.inside
 
 
 @dataclass
@@ -161,17 +98,6 @@ def mesh_search(f, mesh: Mesh | None = None) -> SearchResult:
                         evaluations=evaluations)
 
 
-def disc_grid(resolution: int, radius: float = 1.0) -> np.ndarray:
-    """All points of a ``resolution x resolution`` square grid on [-radius, radius]^2 that lie
-    in the closed disc, shape (K, 2)."""
-    if not isinstance(resolution, (int, np.integer)) or resolution < 2:
-        raise ValueError(f"resolution must be an integer >= 2, got {resolution!r}")
-    g = np.linspace(-radius, radius, int(resolution))
-    xx, yy = np.meshgrid(g, g, indexing="ij")
-    pts = np.stack([xx.ravel(), yy.ravel()], axis=-1)
-    return pts[np.sum(pts ** 2, axis=-1) <= radius ** 2 + 1e-12]
-
-
 def brute_force_argmax(f, resolution: int = 201, max_move: float = 1.0) -> SearchResult:
     """Evaluate ``f`` on a dense square grid over the whole disc |a| <= max_move; return the best."""
     pts = disc_grid(resolution, max_move)
@@ -185,10 +111,9 @@ def brute_force_argmax(f, resolution: int = 201, max_move: float = 1.0) -> Searc
 def _state_exponent(state_x, centres, alphas):
     """c_i = log of the normalisation of g_i plus the state part of its exponent: (P, M)."""
     n_state = state_x.shape[-1]
-    n_in = centres.shape[-1]
     diff = state_x[..., None, :] - centres[..., :n_state]
     sq = np.sum(diff * diff, axis=-1)
-    return 0.5 * n_in * (np.log(alphas) - _LOG_2PI) - 0.5 * alphas * sq
+    return log_gaussian_exponent(sq, alphas, centres.shape[-1])
 
 
 def _level_values(c, centres, alphas, weights, xs, ys):
@@ -208,54 +133,26 @@ def _level_values(c, centres, alphas, weights, xs, ys):
     return prod[..., 0, :, :], prod[..., 1, :, :]
 
 
-def search_backend() -> str:
-    """The backend :func:`ngnet_mesh_search` uses by default: ``"numba"`` when numba is
-    installed (a compiled kernel, several times faster), else ``"numpy"``.  The environment
-    variable ``CHASEBOOK_SEARCH_BACKEND`` (``numba`` or ``numpy``) overrides it.
-
-    Both backends take the same candidates and return the same actions except where Q is flat
-    to rounding; their values agree to about 1e-13 relative (tested).  Training follows the
-    greedy actions, so the same seed gives the same run only with the same backend.
-    """
-    import os
-
-    wanted = os.environ.get("CHASEBOOK_SEARCH_BACKEND", "")
-    if wanted not in ("", "numba", "numpy"):
-        raise ValueError(f"CHASEBOOK_SEARCH_BACKEND must be 'numba' or 'numpy', got {wanted!r}")
-    if wanted == "numpy":
-        return "numpy"
-    from chasebook import _numba_search
-
-    if _numba_search.available():
-        return "numba"
-    if wanted == "numba":
-        raise ValueError("CHASEBOOK_SEARCH_BACKEND=numba but numba is not installed")
-    return "numpy"
-
-
 def ngnet_mesh_search(state_x: np.ndarray, centres: np.ndarray, alphas: np.ndarray,
-                      weights: np.ndarray, mesh: Mesh, *, return_path: bool = False,
-                      backend: str | None = None):
+                      weights: np.ndarray, mesh: Mesh, *, backend: str | None = None
+                      ) -> StackSearch:
     """The §3.3 search for a stack of NGnet Q-functions (dispatching to a backend).
 
     ``backend`` is ``"numpy"`` (:func:`ngnet_mesh_search_numpy`), ``"numba"`` (the compiled
-    kernel of :mod:`chasebook._numba_search`) or None for :func:`search_backend`.  See
-    :func:`ngnet_mesh_search_numpy` for the parameters.
+    kernel of :mod:`chasebook._numba_search`) or None for
+    :func:`chasebook.backends.search_backend`.  Both take the same candidates and return the
+    same actions except where Q is flat to rounding; their values agree to about 1e-13
+    relative (tested).  See :func:`ngnet_mesh_search_numpy` for the parameters.
     """
-    backend = search_backend() if backend is None else backend
-    if backend == "numba":
+    if check_backend(backend, search_backend) == "numba":
         from chasebook._numba_search import ngnet_mesh_search_numba
 
-        return ngnet_mesh_search_numba(state_x, centres, alphas, weights, mesh,
-                                       return_path=return_path)
-    if backend != "numpy":
-        raise ValueError(f"backend must be 'numpy', 'numba' or None, got {backend!r}")
-    return ngnet_mesh_search_numpy(state_x, centres, alphas, weights, mesh,
-                                   return_path=return_path)
+        return ngnet_mesh_search_numba(state_x, centres, alphas, weights, mesh)
+    return ngnet_mesh_search_numpy(state_x, centres, alphas, weights, mesh)
 
 
 def ngnet_mesh_search_numpy(state_x: np.ndarray, centres: np.ndarray, alphas: np.ndarray,
-                            weights: np.ndarray, mesh: Mesh, *, return_path: bool = False):
+                            weights: np.ndarray, mesh: Mesh) -> StackSearch:
     """The §3.3 search for a stack of NGnet Q-functions, Q(s, a) with a the last two inputs.
 
     Parameters
@@ -267,22 +164,19 @@ def ngnet_mesh_search_numpy(state_x: np.ndarray, centres: np.ndarray, alphas: np
     weights : array (P, M)
         Scalar output weights (D = 1).
     mesh : Mesh
-    return_path : bool
-        Also return the list of circle centres, each (P, 2).
 
     Returns
     -------
-    actions : array (P, 2)
-        Greedy action of each network (|a| <= mesh.max_move).
-    values : array (P,)
-        Q(s, action) of each network.
-    path : list of arrays (P, 2), only if ``return_path``
+    StackSearch
+        ``actions`` (P, 2), the greedy action of each network (|a| <= mesh.max_move);
+        ``values`` (P,), Q(s, action) of each network; ``path``, the circle centres a_0, ...,
+        a_n, each (P, 2).
 
     Notes
     -----
     Equal to :func:`mesh_search` applied to the directly evaluated NGnet: the same candidates
     and, up to rounding in the last bits (relative 1e-13 or better), the same values; where a
-    factorised sum underflows (below 1e-250) those networks are re-evaluated in the log domain.
+    factorised sum underflows (below :data:`chasebook.mesh.UNDERFLOW`) those networks are re-evaluated in the log domain.
     """
     p = state_x.shape[0]
     c = _state_exponent(state_x, centres, alphas)
@@ -294,7 +188,7 @@ def ngnet_mesh_search_numpy(state_x: np.ndarray, centres: np.ndarray, alphas: np
     for level in range(len(mesh.radii)):
         xs, ys, valid = mesh.level_points(centre, level)
         num, den = _level_values(c, centres, alphas, weights, xs, ys)
-        low = valid & (den < _TINY)
+        low = valid & (den < UNDERFLOW)
         with np.errstate(divide="ignore", invalid="ignore"):
             q = num / den
         if low.any():
@@ -309,9 +203,7 @@ def ngnet_mesh_search_numpy(state_x: np.ndarray, centres: np.ndarray, alphas: np
         centre = np.stack([xs[rows, ix], ys[rows, iy]], axis=-1)
         values = q[rows, ix, iy]
         path.append(centre.copy())
-    if return_path:
-        return centre, values, path
-    return centre, values
+    return StackSearch(centre, values, path)
 
 
 def _direct_grid(state_x, centres, alphas, weights, xs, ys):

@@ -7,8 +7,8 @@ repeats; on a machine shared with other jobs the best is the steadier figure), p
 memory, and the engine's speed-up over the baseline measured in the same run; then the
 process's peak resident memory.  It asserts nothing about time.
 
-The backends are those of :func:`chasebook.argmax.search_backend` and
-:func:`chasebook.qlearning.step_backend` (``CHASEBOOK_SEARCH_BACKEND``,
+The backends are those of :func:`chasebook.backends.search_backend` and
+:func:`chasebook.backends.step_backend` (``CHASEBOOK_SEARCH_BACKEND``,
 ``CHASEBOOK_STEP_BACKEND``).
 
 A *unit evaluation* is one candidate action of a search against one Gaussian unit: every env
@@ -28,10 +28,12 @@ import tracemalloc
 
 import numpy as np
 
-from chasebook.argmax import Mesh, mesh_search
+from chasebook.argmax import mesh_search
+from chasebook.backends import search_backend, step_backend
 from chasebook.chase import AGENTS, ChaseEnv
 from chasebook.config import ChaseConfig
 from chasebook.engine import train_batch
+from chasebook.mesh import Mesh
 from chasebook.qlearning import QAgent, init_q_networks
 from chasebook.ngnet import NGnet
 from chasebook.training import trial_generators
@@ -137,9 +139,6 @@ def main(argv=None) -> int:
     print(f"chasebook benchmark -- paper configuration, M = {config.n_units}, mesh "
           f"{mesh.points}x{mesh.points} ({mesh.candidates_per_level} candidates x "
           f"{len(mesh.radii)} levels), {per_step} unit evaluations per trial-step")
-    from chasebook.argmax import search_backend
-    from chasebook.qlearning import step_backend
-
     print(f"{platform.machine()}, numpy {np.__version__}, search backend {search_backend()}, "
           f"step backend {step_backend()}, median of {repeats}, "
           f"{episodes} episodes x {steps} steps per trial\n")

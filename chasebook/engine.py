@@ -8,17 +8,19 @@ Q-learning update of all 2B networks one update -- the same kernels the one-tria
 :func:`chasebook.training.train` calls with a single network, so the results are identical bit
 for bit (tested).
 
-There are two step loops, chosen by :func:`chasebook.qlearning.step_backend`:
+There are two step loops, chosen by :func:`chasebook.backends.step_backend`:
 
-* ``"numba"`` (:func:`_run_compiled`): the compiled kernels of :mod:`chasebook._numba_step`
-  (world step bitwise :func:`chasebook.chase.step_positions`; the update that
+* ``"numba"`` (:func:`_run_compiled`): the compiled kernels of :mod:`chasebook._numba_world`
+  (world step bitwise :func:`chasebook.chase.step_positions`), :mod:`chasebook._numba_update`
+  (the update that
   :func:`chasebook.qlearning.q_learning_step` runs for QAgent) and the compiled search, on the
   packed state of the active trials, with buffers reused from step to step and the state
   repacked only when a trial runs out of episodes.  What is left in Python per step is each
   trial's two draws from its generator (the stream contract of
   :func:`chasebook.chase.draw_step_randomness`, drawn into buffers), four NumPy calls for the
-  world step's cos, sin and exp (see :mod:`chasebook._numba_step`), and five kernel calls.
-* ``"numpy"`` (:func:`_run_numpy`): the reference functions on gathered stacks.
+  world step's cos, sin and exp (see :mod:`chasebook._numba_world`), and five kernel calls.
+* ``"numpy"`` (:func:`_run_numpy`): the reference functions on gathered stacks, stepping the
+  world through :func:`chasebook.rollout.advance` as evaluation does.
 
 :func:`train_batch` also spreads independent chunks of trials over worker processes; the
 results do not depend on the number of workers.
@@ -32,12 +34,14 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from chasebook.argmax import Mesh
-from chasebook.chase import draw_step_randomness, initial_positions, observations, step_positions
+from chasebook.backends import step_backend
+from chasebook.chase import initial_positions, observations, step_positions
+from chasebook.checks import check_seed, progress_bar
 from chasebook.config import ChaseConfig
-from chasebook.qlearning import greedy_actions, init_q_networks, q_learning_step, step_backend
-from chasebook.training import (TrainResult, _check_seed, _progress, snapshot_schedule,
-                                trial_generators)
+from chasebook.mesh import Mesh
+from chasebook.qlearning import greedy_actions, init_q_networks, q_learning_step
+from chasebook.rollout import advance
+from chasebook.training import TrainResult, snapshot_schedule, trial_generators
 
 __all__ = ["train_batch", "train_many"]
 
@@ -65,7 +69,7 @@ def train_batch(config: ChaseConfig, seeds, *, n_episodes: int | None = None,
     seeds = [int(s) if isinstance(s, (int, np.integer)) and not isinstance(s, bool) else s
              for s in seeds]
     for s in seeds:
-        _check_seed(s)
+        check_seed(s)
     if not seeds:
         raise ValueError("seeds must not be empty")
     if not isinstance(workers, (int, np.integer)) or workers < 1:
@@ -97,7 +101,7 @@ def train_many(jobs, *, n_episodes: int | None = None, workers: int | None = Non
         with ProcessPoolExecutor(max_workers=workers) as pool:
             futures = [pool.submit(_train_chunk, cfg, seeds, n_episodes or cfg.n_episodes, False)
                        for cfg, seeds in jobs]
-            bar = _progress(len(futures), progress, "training jobs")
+            bar = progress_bar(len(futures), progress, "training jobs")
             out = []
             for fut in futures:
                 out.append(fut.result())
@@ -178,7 +182,7 @@ def _train_chunk(config: ChaseConfig, seeds: list[int], n_episodes: int,
     weights = np.stack(weights)            # (B, 2, M, 1)
     rec = _Records(config, b_total, n_episodes, centres, alphas, weights)
     positions = np.stack([initial_positions(r, config) for r in env_rngs])   # (B, 3, 2)
-    bar = _progress(b_total * n_episodes, progress, f"train {b_total} trials")
+    bar = progress_bar(b_total * n_episodes, progress, f"train {b_total} trials")
     run = _run_compiled if step_backend() == "numba" else _run_numpy
     run(config, rec, env_rngs, centres, alphas, weights, positions, bar)
     if bar is not None:
@@ -208,12 +212,8 @@ def _run_numpy(config, rec, env_rngs, centres, alphas, weights, positions, bar):
         a = alphas[idx].reshape(2 * b, m)
         w = weights[idx].reshape(2 * b, m, 1)
         obs = observations(pos, config.world_size).reshape(2 * b, -1)       # (2b, 4)
-        acts, _ = greedy_actions(obs, c, a, w, mesh, scale)                  # (2b, 2)
-        z = np.empty((b, 2))
-        u = np.empty((b, 1 + 2 * config.prey_candidates))
-        for k, i in enumerate(idx):
-            z[k], u[k] = draw_step_randomness(env_rngs[i], config)
-        out = step_positions(pos, acts.reshape(b, 2, 2), z, u, config)
+        acts = greedy_actions(obs, c, a, w, mesh, scale).actions             # (2b, 2)
+        out = advance(config, pos, acts.reshape(b, 2, 2), env_rngs, idx, step_positions)
         t[idx] += 1
         terminated = out.captured
         truncated = (t[idx] >= config.max_steps) & ~terminated
@@ -225,10 +225,10 @@ def _run_numpy(config, rec, env_rngs, centres, alphas, weights, positions, bar):
         centres[idx] = c.reshape(b, 2, m, -1)
         alphas[idx] = a.reshape(b, 2, m)
         weights[idx] = w.reshape(b, 2, m, 1)
-        abs_td = np.abs(upd["target"] - upd["q"]).reshape(b, 2)
+        abs_td = np.abs(upd.target - upd.q).reshape(b, 2)
         td_sum[idx] += abs_td[:, 0]
         td_sum[idx] += abs_td[:, 1]
-        floored = upd["floored"].reshape(b, 2)
+        floored = upd.floored.reshape(b, 2)
         hits[idx] += floored[:, 0] + floored[:, 1]
         ret[idx] += out.reward
         positions[idx] = out.positions
@@ -283,7 +283,7 @@ class _Compact:
         self.info2 = np.empty((2, 2 * b))
         self.next_value = self.info2[0]
         self.moved = np.empty((b, 3, 2))
-        self.geo = np.empty((b, 11))
+        self.geo = np.empty((b, 11))                     # _numba_world.GEOMETRY_SIZE
         self.total = np.empty(b)
         self.exp_total = np.empty(b)
         self.reward = np.empty(b)
@@ -306,7 +306,8 @@ class _Compact:
 
 
 def _run_compiled(config, rec, env_rngs, centres, alphas, weights, positions, bar):
-    """The step loop with the compiled kernels of :mod:`chasebook._numba_step` on packed
+    """The step loop with the compiled kernels (:mod:`chasebook._numba_search`,
+    :mod:`chasebook._numba_world`, :mod:`chasebook._numba_update`) on packed
     active-trial state (no gather/scatter per step; buffers reused).
 
     Per step: each trial's draws; cos/sin of the prey's candidate angles (NumPy); the search
@@ -318,14 +319,15 @@ def _run_compiled(config, rec, env_rngs, centres, alphas, weights, positions, ba
     trial's generator as :func:`chasebook.chase.initial_positions` does (``rng.random((3, 2))``)
     and one kernel call places all trials that restart.
     """
-    from chasebook import _numba_step as nstep
-    from chasebook._numba_search import _mesh_arrays, _search_serial
+    from chasebook import _numba_update as nupdate
+    from chasebook import _numba_world as nworld
+    from chasebook._numba_search import kernel_mesh, search_into
 
     b_total = len(env_rngs)
-    mesh = Mesh.from_config(config)
-    offsets, radii, inside, mm2 = _mesh_arrays(mesh)
-    n_levels = radii.shape[0]
-    prm = nstep.params(config)
+    kmesh = kernel_mesh(Mesh.from_config(config))
+    n_levels = kmesh.radii.shape[0]
+    prm = nworld.params(config)
+    update_prm = nupdate.params(config)
     scale = config.input_scale
     n_episodes = rec.n_episodes
     state = (observations(positions, config.world_size) * scale).reshape(2 * b_total, -1)
@@ -337,20 +339,16 @@ def _run_compiled(config, rec, env_rngs, centres, alphas, weights, positions, ba
         for normal, uniform, z_row, u_row in st.draws:
             normal(out=z_row)
             uniform(out=u_row)
-        np.multiply(st.u_angle, nstep._TWO_PI, out=st.angle)
-        np.cos(st.angle, out=st.cos)
-        np.sin(st.angle, out=st.sin)
-        _search_serial(st.state, st.centres, st.alphas, st.weights2, offsets, radii, inside,
-                       mm2, st.path, st.info)
-        nstep.world_move(st.pos, st.actions, st.z, prm, st.moved, st.geo, st.total)
+        nworld.prey_angles_into(st.u_angle, st.angle, st.cos, st.sin)
+        search_into(st.state, st.centres, st.alphas, st.weights2, kmesh, st.path, st.info)
+        nworld.world_move(st.pos, st.actions, st.z, prm, st.moved, st.geo, st.total)
         np.exp(st.total, out=st.exp_total)
-        n_ended = nstep.engine_finish(st.moved, st.geo, st.exp_total, st.u, st.cos, st.sin,
+        n_ended = nworld.engine_finish(st.moved, st.geo, st.exp_total, st.u, st.cos, st.sin,
                                       prm, st.pos, st.t, st.ret, st.reward, st.final,
                                       st.status, st.next_state)
-        _search_serial(st.next_state, st.centres, st.alphas, st.weights2, offsets, radii,
-                       inside, mm2, st.path2, st.info2)
-        nstep.engine_update(st.state, st.actions, st.reward, st.next_value, st.final, st.eta,
-                            st.centres, st.alphas, st.weights, prm, st.td, st.hits)
+        search_into(st.next_state, st.centres, st.alphas, st.weights2, kmesh, st.path2, st.info2)
+        nupdate.engine_update(st.state, st.actions, st.reward, st.next_value, st.final, st.eta,
+                              st.centres, st.alphas, st.weights, update_prm, st.td, st.hits)
         st.state, st.next_state = st.next_state, st.state
         if not n_ended:
             continue
@@ -369,7 +367,7 @@ def _run_compiled(config, rec, env_rngs, centres, alphas, weights, positions, ba
                 env_rngs[i].random(out=st.raw[k])      # initial_positions' draw
                 resets.append(k)
         if resets:
-            nstep.reset_trials(np.array(resets), st.raw, prm, st.pos, st.state)
+            nworld.reset_trials(np.array(resets), st.raw, prm, st.pos, st.state)
         if bar is not None:
             bar.update(int(n_ended))
         if done:

@@ -4,8 +4,9 @@ All policies are run on the same evaluation episodes: episode ``k`` of evaluatio
 draws its world from ``SeedSequence([s, 1, k])`` (training uses ``[seed, 0]``), so every policy
 starts from the same positions and meets the same prey moves as long as their trajectories
 agree, and no evaluation episode replays a training one.  Episodes run in parallel as one
-batch; each keeps its own generator.  With the numba backend the world step is the compiled
-:func:`chasebook._numba_step.step_positions`, bitwise the reference's (tested).
+batch; each keeps its own generator (:func:`chasebook.rollout.advance`).  With the numba backend
+the world step is the compiled twin of :func:`chasebook.chase.step_positions`, bitwise the
+reference's (tested).
 """
 
 from __future__ import annotations
@@ -14,11 +15,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from chasebook.argmax import Mesh
 from chasebook.baselines import heuristic_policy, random_policy
-from chasebook.chase import draw_step_randomness, initial_positions, observations, step_positions
+from chasebook.chase import initial_positions, observations
+from chasebook.checks import check_seed
 from chasebook.config import ChaseConfig
-from chasebook.qlearning import greedy_actions, step_backend
+from chasebook.mesh import Mesh
+from chasebook.qlearning import greedy_actions
+from chasebook.rollout import advance, world_step
 
 __all__ = ["EvalResult", "evaluate", "evaluate_policy", "episode_generators",
            "run_episodes"]
@@ -26,8 +29,7 @@ __all__ = ["EvalResult", "evaluate", "evaluate_policy", "episode_generators",
 
 def episode_generators(seed: int, episodes: int, stream: int = 1) -> list[np.random.Generator]:
     """One generator per evaluation episode: ``default_rng(SeedSequence([seed, stream, k]))``."""
-    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    check_seed(seed)
     if not isinstance(episodes, (int, np.integer)) or episodes <= 0:
         raise ValueError(f"episodes must be a positive integer, got {episodes!r}")
     return [np.random.default_rng(np.random.SeedSequence([int(seed), stream, k]))
@@ -72,9 +74,7 @@ def run_episodes(config: ChaseConfig, act, rngs, *, record: bool = False):
     of position arrays (steps + 1, 3, 2) of every episode.
     """
     n = len(rngs)
-    step = step_positions
-    if step_backend() == "numba":
-        from chasebook._numba_step import step_positions as step   # bitwise the same
+    step = world_step()
     positions = np.stack([initial_positions(r, config) for r in rngs])
     steps = np.zeros(n, dtype=int)
     captured = np.zeros(n, dtype=bool)
@@ -90,11 +90,7 @@ def run_episodes(config: ChaseConfig, act, rngs, *, record: bool = False):
         norms = np.sqrt(np.sum(actions ** 2, axis=-1))
         if not np.all(np.isfinite(actions)) or np.any(norms > config.max_move + 1e-9):
             raise ValueError("policy returned a non-finite action or one with |a| > max_move")
-        z = np.empty((b, 2))
-        u = np.empty((b, 1 + 2 * config.prey_candidates))
-        for k, i in enumerate(idx):
-            z[k], u[k] = draw_step_randomness(rngs[i], config)
-        out = step(positions[idx], actions, z, u, config)
+        out = advance(config, positions[idx], actions, rngs, idx, step)
         positions[idx] = out.positions
         steps[idx] += 1
         captured[idx] = out.captured
@@ -117,14 +113,14 @@ def greedy_policy(agents, config: ChaseConfig | None = None):
 
     def act(obs, idx):
         b = obs.shape[0]
-        c = np.stack([nets[0].centres, nets[1].centres])
-        a = np.stack([nets[0].alphas, nets[1].alphas])
-        w = np.stack([nets[0].weights, nets[1].weights])
-        c, a, w = (np.broadcast_to(x, (b,) + x.shape).reshape((2 * b,) + x.shape[1:])
-                   for x in (c, a, w))
-        actions, _ = greedy_actions(obs.reshape(2 * b, -1), np.ascontiguousarray(c),
-                                    np.ascontiguousarray(a), np.ascontiguousarray(w), mesh, scale)
-        return actions.reshape(b, 2, 2)
+        pair = (np.stack([nets[0].centres, nets[1].centres]),
+                np.stack([nets[0].alphas, nets[1].alphas]),
+                np.stack([nets[0].weights, nets[1].weights]))
+        centres, alphas, weights = (
+            np.ascontiguousarray(np.broadcast_to(x, (b,) + x.shape).reshape((2 * b,) + x.shape[1:]))
+            for x in pair)
+        found = greedy_actions(obs.reshape(2 * b, -1), centres, alphas, weights, mesh, scale)
+        return found.actions.reshape(b, 2, 2)
 
     return act
 

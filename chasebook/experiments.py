@@ -6,7 +6,11 @@ Every function returns plain data (dataclasses of arrays); :mod:`chasebook.plott
   (single trials without annealing), with :func:`stability` measures for both conditions;
 * :func:`evaluate_trials` -- greedy learned chasers on fresh episodes, beside the baselines;
 * :func:`trajectory_examples` -- Fig. 5;
-* :func:`q_snapshots` -- Figs. 6-7, chaser B's Q over its action disc in situations B-1..B-3.
+* :func:`q_snapshots` -- Figs. 6-7, chaser B's Q over its action disc in situations B-1..B-3
+  (their geometry: :mod:`chasebook.situations`).
+
+The store that lets the book's chapters share trained ablations is :mod:`chasebook.cache`; the
+per-snapshot diagnostics of a trial are :mod:`chasebook.diagnostics`.
 """
 
 from __future__ import annotations
@@ -15,17 +19,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from chasebook.argmax import Mesh, ngnet_mesh_search
 from chasebook.config import ChaseConfig
 from chasebook.engine import train_many
 from chasebook.evaluation import EvalResult, evaluate, evaluate_policy
+from chasebook.situations import (A_OFFSET, PAPER_DIRECTIONS, SITUATIONS, direction_error,
+                                  situation_observation)
 from chasebook.training import TrainResult, windowed_mean
 
 __all__ = [
     "AblationResult", "Stability", "stability", "annealing_ablation", "evaluate_trials",
-    "TrialEvaluation", "trajectory_examples", "SITUATIONS", "PAPER_DIRECTIONS", "QSnapshot",
-    "q_snapshots", "direction_error", "baselines", "cached_ablation", "situation_observation",
-    "Diagnostics", "diagnostics", "approach_errors",
+    "TrialEvaluation", "trajectory_examples", "QSnapshot", "q_snapshot", "q_snapshots",
+    "baselines",
 ]
 
 WINDOW = 10
@@ -184,29 +188,12 @@ def trajectory_examples(agents, config: ChaseConfig | None = None, count: int = 
 
 
 # ------------------------------------------------------------------------------ Figs. 6-7
-SITUATIONS: dict[str, tuple[float, float]] = {
-    "B-1": (0.7, 0.6),
-    "B-2": (0.0, 1.6),
-    "B-3": (-0.7, 0.6),
-}
-"""Chaser B's position relative to the prey in the three situations of Fig. 6 (open choice 12).
-
-A is 0.5 south of the prey.  The text says B's best moves are west, south and east and that
-moving west from B-1 puts B north of the prey: B-1 is north-east inside the unit circle, B-2
-north outside it, B-3 north-west inside it."""
-
-A_OFFSET = (0.0, -0.5)
-"""Chaser A's position relative to the prey in Fig. 6: 0.5 south"""
-
-PAPER_DIRECTIONS: dict[str, float] = {"B-1": np.pi, "B-2": -np.pi / 2, "B-3": 0.0}
-"""Direction (radians, east = 0, north = pi/2) of B's best move reported in §3.4"""
-
-
 @dataclass
 class QSnapshot:
-    """Chaser B's Q over its action disc in one situation."""
+    """Chaser B's Q over its action disc in one situation (positions relative to the prey)."""
 
     name: str
+    """the Fig. 6 situation (``"B-1"`` ...) or a description of B's position"""
     prey: np.ndarray
     chaser_a: np.ndarray
     chaser_b: np.ndarray
@@ -225,160 +212,28 @@ class QSnapshot:
         return float(np.arctan2(self.action[1], self.action[0]))
 
     @property
-    def direction_error(self) -> float:
-        """Angle in radians between the greedy move and the paper's direction."""
+    def direction_error(self) -> float | None:
+        """Angle in radians between the greedy move and the direction the paper reports for
+        this situation; None where the paper reports none (B anywhere but B-1..B-3)."""
+        if self.name not in PAPER_DIRECTIONS:
+            return None
         return direction_error(self.direction, PAPER_DIRECTIONS[self.name])
 
 
-def direction_error(angle: float, target: float) -> float:
-    """Smallest absolute angle between two directions, in [0, pi]."""
-    return float(abs((angle - target + np.pi) % (2 * np.pi) - np.pi))
-
-
-def situation_observation(offset_b, offset_a=A_OFFSET) -> np.ndarray:
-    """Chaser B's observation (s^p, s^c) = (prey - B, A - B) for positions relative to the prey."""
-    b = np.asarray(offset_b, dtype=float)
-    a = np.asarray(offset_a, dtype=float)
-    return np.concatenate([-b, a - b])
+def q_snapshot(agent_b, obs, name: str, offset_b, offset_a, resolution: int = 61) -> QSnapshot:
+    """Chaser B's Q over its action disc at observation ``obs`` (B's view of A at ``offset_a``
+    and B at ``offset_b`` from the prey): the heat map, the greedy action and the search path
+    (:meth:`chasebook.qlearning.QAgent.q_over_disc` and :meth:`~chasebook.qlearning.QAgent.search`)."""
+    disc = agent_b.q_over_disc(obs, resolution)
+    found = agent_b.search(obs)
+    return QSnapshot(name=name, prey=np.zeros(2), chaser_a=np.array(offset_a, dtype=float),
+                     chaser_b=np.array(offset_b, dtype=float), grid=disc.grid, q=disc.q,
+                     action=found.action, value=float(found.value), path=found.path)
 
 
 def q_snapshots(agent_b, resolution: int = 61,
                 situations: dict[str, tuple[float, float]] | None = None) -> list[QSnapshot]:
     """Q of chaser B over its action disc in situations B-1, B-2, B-3 (Figs. 6-7)."""
     situations = SITUATIONS if situations is None else situations
-    config = agent_b.config
-    mesh = Mesh.from_config(config)
-    grid = np.linspace(-config.max_move, config.max_move, resolution)
-    xx, yy = np.meshgrid(grid, grid, indexing="ij")
-    inside = xx ** 2 + yy ** 2 <= config.max_move ** 2
-    out = []
-    for name, offset in situations.items():
-        obs = situation_observation(offset)
-        q = np.full(xx.shape, np.nan)
-        q[inside] = agent_b.q_values(obs, np.stack([xx[inside], yy[inside]], axis=-1))
-        net = agent_b.net
-        action, value, path = ngnet_mesh_search(
-            (obs * config.input_scale)[None], net.centres[None], net.alphas[None],
-            net.weights[None, :, 0], mesh, return_path=True)
-        out.append(QSnapshot(name=name, prey=np.zeros(2), chaser_a=np.array(A_OFFSET),
-                             chaser_b=np.array(offset, dtype=float), grid=grid, q=q,
-                             action=action[0], value=float(value[0]),
-                             path=[p[0] for p in path]))
-    return out
-
-
-# ---------------------------------------------------------------------------- result cache
-def _cache_key(config: ChaseConfig, trials: int, n_episodes, seed: int) -> str:
-    import hashlib
-
-    from chasebook import __version__
-
-    from pathlib import Path
-
-    digest = hashlib.sha256(f"{config.to_json()}|{trials}|{n_episodes}|{seed}|{__version__}"
-                            .encode())
-    # the package's own source: any change to the algorithm invalidates cached runs
-    for path in sorted(Path(__file__).parent.glob("*.py")):
-        digest.update(path.read_bytes())
-    return digest.hexdigest()[:16]
-
-
-def cached_ablation(config: ChaseConfig, trials: int = 5, *, n_episodes: int | None = None,
-                    seed: int = 0, cache_dir=None, workers: int | None = None,
-                    progress: bool = False) -> AblationResult:
-    """:func:`annealing_ablation`, stored under ``cache_dir`` and reused when asked again.
-
-    The chapters of the book share trained chasers this way: the first chapter that needs an
-    ablation computes it, later ones load it.  The key hashes the configuration, the budget,
-    the seed, the package version and the package's source files; files are ordinary :func:`chasebook.io.save_result`
-    outputs.  ``cache_dir=None`` disables the cache.
-    """
-    from pathlib import Path
-
-    from chasebook.io import load_result, save_result
-
-    if cache_dir is None:
-        return annealing_ablation(config, trials, n_episodes=n_episodes, seed=seed,
-                                  workers=workers, progress=progress)
-    folder = Path(cache_dir) / f"ablation-{_cache_key(config, trials, n_episodes, seed)}"
-    names = [f"{arm}_{k}.npz" for arm in ("annealed", "constant") for k in range(trials)]
-    if folder.is_dir() and all((folder / n).is_file() for n in names):
-        try:
-            runs = [load_result(folder / n) for n in names]
-            return AblationResult(config=config, annealed=runs[:trials],
-                                  constant=runs[trials:])
-        except ValueError:
-            pass  # a damaged cache entry is recomputed
-    result = annealing_ablation(config, trials, n_episodes=n_episodes, seed=seed,
-                                workers=workers, progress=progress)
-    folder.mkdir(parents=True, exist_ok=True)
-    for k in range(trials):
-        save_result(folder / f"annealed_{k}.npz", result.annealed[k])
-        save_result(folder / f"constant_{k}.npz", result.constant[k])
-    return result
-
-
-# ----------------------------------------------------------------------------- diagnostics
-@dataclass
-class Diagnostics:
-    """What the networks of one trial look like at each snapshot (why it learns, or not)."""
-
-    episodes: np.ndarray
-    """episodes completed at each snapshot, (S,)"""
-    approach_error: np.ndarray
-    """median angle (degrees) between each chaser's greedy move and the direction to the prey,
-    over random states, (S, 2); 90 is what a direction-blind policy gives"""
-    weight_range: np.ndarray
-    """min and max output weight w_i of each chaser, (S, 2, 2)"""
-    sigma_range: np.ndarray
-    """min and max sigma_i of each chaser (scaled input units), (S, 2, 2)"""
-    unit_usage: np.ndarray
-    """effective number of units (exp of the entropy of the mean activation over random
-    inputs) of each chaser, (S, 2); M if every unit is used equally"""
-    effective_step: np.ndarray
-    """eta_t * rho in each episode, (E,)"""
-
-
-def approach_errors(agents, states: int = 200, seed: int = 0) -> np.ndarray:
-    """Median angle (degrees) between each chaser's greedy move and the direction to the prey."""
-    rng = np.random.default_rng(seed)
-    half = agents[0].config.world_size / 2
-    obs = rng.uniform(-half, half, size=(states, 4))
-    out = []
-    for agent in agents:
-        errors = []
-        for o in obs:
-            action, _ = agent.greedy(o)
-            errors.append(direction_error(np.arctan2(action[1], action[0]),
-                                          np.arctan2(o[1], o[0])))
-        out.append(np.degrees(np.median(errors)))
-    return np.array(out)
-
-
-def diagnostics(result: TrainResult, states: int = 200, seed: int = 0) -> Diagnostics:
-    """:class:`Diagnostics` of every snapshot of a training trial."""
-    from chasebook.ngnet import activations
-
-    rng = np.random.default_rng(seed)
-    half = result.config.world_size / 2
-    probe_obs = rng.uniform(-half, half, size=(states, 4)) * result.config.input_scale
-    radius = np.sqrt(rng.random(states))
-    angle = 2 * np.pi * rng.random(states)
-    probe = np.concatenate([probe_obs, np.stack([radius * np.cos(angle),
-                                                 radius * np.sin(angle)], -1)], -1)
-    approach, weights, sigmas, usage = [], [], [], []
-    for s in range(len(result.snapshot_episodes)):
-        agents = result.agents(s)
-        approach.append(approach_errors(agents, states, seed))
-        weights.append([[a.net.weights.min(), a.net.weights.max()] for a in agents])
-        sigmas.append([[a.net.sigmas.min(), a.net.sigmas.max()] for a in agents])
-        use = []
-        for a in agents:
-            p = activations(probe, a.net.centres, a.net.alphas).mean(axis=0)
-            p = p[p > 0]
-            use.append(float(np.exp(-np.sum(p * np.log(p)))))
-        usage.append(use)
-    return Diagnostics(episodes=result.snapshot_episodes.copy(),
-                       approach_error=np.array(approach), weight_range=np.array(weights),
-                       sigma_range=np.array(sigmas), unit_usage=np.array(usage),
-                       effective_step=result.eta * result.config.rho)
+    return [q_snapshot(agent_b, situation_observation(offset), name, offset, A_OFFSET,
+                       resolution) for name, offset in situations.items()]

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from chasebook._version import __version__
 from chasebook.config import ChaseConfig
 from chasebook.ngnet import NGnet
 from chasebook.qlearning import INPUT_DIM, QAgent
@@ -32,8 +33,6 @@ _RESULT_ARRAYS = ("steps", "captured", "eta", "returns", "mean_abs_td", "alpha_f
 
 
 def _write(path, kind: str, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> Path:
-    from chasebook import __version__
-
     path = Path(path)
     document = {"kind": kind, "format": FORMAT_VERSION, "chasebook": __version__, **meta}
     payload = dict(arrays)

@@ -31,12 +31,16 @@ locally-tuned processing units. *Neural Computation* 1, 281-294.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 __all__ = [
+    "LOG_2PI",
     "NGnet",
     "NGnetGradients",
+    "NGnetStep",
+    "log_gaussian_exponent",
     "log_gaussians",
     "activations",
     "predict",
@@ -44,10 +48,23 @@ __all__ = [
     "sgd_step",
 ]
 
-_LOG_2PI = float(np.log(2.0 * np.pi))
+LOG_2PI = float(np.log(2.0 * np.pi))
+"""log(2 pi), in the normalisation of every Gaussian (the compiled kernels use the same value)"""
 
 
 # ------------------------------------------------------------------------------------- kernels
+def log_gaussian_exponent(sq: np.ndarray, alphas: np.ndarray, n_in: int, *,
+                          per_point: bool = False) -> np.ndarray:
+    """``log g_i = (N/2) log(alpha_i / 2 pi) - alpha_i |x - mu_i|^2 / 2`` (eq. 3), in N = ``n_in``
+    dimensions, from the squared distances ``sq`` (..., M) and the inverse variances ``alphas``
+    (..., M); with ``per_point`` ``sq`` is (..., K, M), K inputs per network.  The one place the
+    NumPy side writes this expression (the normalisation is taken once per unit)."""
+    log_norm = 0.5 * n_in * (np.log(alphas) - LOG_2PI)
+    if per_point:
+        return log_norm[..., None, :] - 0.5 * alphas[..., None, :] * sq
+    return log_norm - 0.5 * alphas * sq
+
+
 def log_gaussians(x: np.ndarray, centres: np.ndarray, alphas: np.ndarray) -> np.ndarray:
     """Log of every Gaussian g_i(x) of eq. 3 (with the squared distance).
 
@@ -65,11 +82,9 @@ def log_gaussians(x: np.ndarray, centres: np.ndarray, alphas: np.ndarray) -> np.
     array (..., K, M)
         ``log g_i(x_k) = (N/2) log(alpha_i / 2 pi) - alpha_i |x_k - mu_i|^2 / 2``.
     """
-    n_in = x.shape[-1]
     diff = x[..., :, None, :] - centres[..., None, :, :]
     sq = np.sum(diff * diff, axis=-1)
-    log_norm = 0.5 * n_in * (np.log(alphas) - _LOG_2PI)
-    return log_norm[..., None, :] - 0.5 * alphas[..., None, :] * sq
+    return log_gaussian_exponent(sq, alphas, x.shape[-1], per_point=True)
 
 
 def _softmax(log_g: np.ndarray) -> np.ndarray:
@@ -133,8 +148,7 @@ def gradients(x: np.ndarray, d: np.ndarray, centres: np.ndarray, alphas: np.ndar
     n_in = x.shape[-1]
     diff = x[..., None, :] - centres                      # (..., M, N)
     sq = np.sum(diff * diff, axis=-1)                     # (..., M)
-    log_g = (0.5 * n_in * (np.log(alphas) - _LOG_2PI)) - 0.5 * alphas * sq
-    act = _softmax(log_g)                                 # (..., M)
+    act = _softmax(log_gaussian_exponent(sq, alphas, n_in))                                # (..., M)
     y = np.sum(act[..., :, None] * weights, axis=-2)      # (..., D)
     err = y - d                                           # (..., D)
     s = np.sum((weights - y[..., None, :]) * err[..., None, :], axis=-1)   # (..., M)
@@ -189,6 +203,15 @@ def sgd_step(x: np.ndarray, d: np.ndarray, centres: np.ndarray, alphas: np.ndarr
 
 
 # ------------------------------------------------------------------------------------ the class
+class NGnetStep(NamedTuple):
+    """What one gradient step of :meth:`NGnet.update` reports."""
+
+    output: np.ndarray
+    """y(x) before the step, (D,)"""
+    floored: int
+    """how many alpha_i hit the floor in this step"""
+
+
 class NGnet:
     """A normalized Gaussian network with M units mapping R^N to R^D (eqs. 2-3).
 
@@ -328,10 +351,10 @@ class NGnet:
         return gradients(x, d, self.centres, self.alphas, self.weights)
 
     def update(self, x, d, rho: float, *, alpha_floor: float = 1e-2, learn_centres: bool = True,
-               learn_alphas: bool = True) -> float:
-        """One gradient step of eq. 5 toward target ``d`` at input ``x``; returns y(x) before it.
+               learn_alphas: bool = True) -> NGnetStep:
+        """One gradient step of eq. 5 toward target ``d`` at input ``x``, in place.
 
-        Returns the number of units whose alpha hit ``alpha_floor`` as ``self.last_floored``.
+        Returns y(x) before the step and the number of units whose alpha hit ``alpha_floor``.
         """
         x, d = self._sample(x, d)
         if not rho > 0:
@@ -339,8 +362,7 @@ class NGnet:
         y, floored = sgd_step(x[None], d[None], self.centres[None], self.alphas[None],
                               self.weights[None], rho, alpha_floor=alpha_floor,
                               learn_centres=learn_centres, learn_alphas=learn_alphas)
-        self.last_floored = int(floored[0])
-        return y[0]
+        return NGnetStep(y[0], int(floored[0]))
 
     # ---------------------------------------------------------------------------- persistence
     def state_dict(self) -> dict[str, np.ndarray]:

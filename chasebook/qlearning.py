@@ -14,32 +14,65 @@ learning coefficient is annealed per episode, eta_t = gamma * eta_{t-1} (§2.4).
 
 The array functions here work on stacks of P networks so that the batched training engine and
 the one-agent :class:`QAgent` run exactly the same floating-point operations.  With the numba
-backend (:func:`step_backend`) the update half of :func:`q_learning_step` runs as one compiled
-call (:func:`chasebook._numba_step.q_update`), for QAgent and the engine alike.
+backend (:func:`chasebook.backends.step_backend`) the update half of :func:`q_learning_step`
+runs as one compiled call (:func:`chasebook._numba_update.q_update`), for QAgent and the engine
+alike.
 """
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
-from chasebook.argmax import Mesh, ngnet_mesh_search, search_backend
+from chasebook.argmax import SearchResult, StackSearch, ngnet_mesh_search
+from chasebook.backends import check_backend, step_backend
 from chasebook.config import ChaseConfig
+from chasebook.mesh import Mesh
 from chasebook.ngnet import NGnet, predict, sgd_step
 
 __all__ = [
     "QAgent",
+    "QUpdate",
+    "DiscValues",
     "td_target",
     "blended_target",
     "init_q_networks",
     "greedy_actions",
     "q_learning_step",
-    "step_backend",
+    "OBS_DIM",
+    "ACTION_DIM",
+    "INPUT_DIM",
 ]
 
 OBS_DIM = 4
 """(s^p, s^c): two 2-D relative positions"""
 ACTION_DIM = 2
+"""a: a move in the plane"""
 INPUT_DIM = OBS_DIM + ACTION_DIM
+"""x = (s^p, s^c, a)"""
+
+
+class QUpdate(NamedTuple):
+    """What one Q-learning update computed, per network (arrays (P,); scalars from QAgent)."""
+
+    q: np.ndarray
+    """Q(s, a) before the update"""
+    target: np.ndarray
+    """T of eq. 1"""
+    next_value: np.ndarray
+    """max_a' Q(s', a') by the §3.3 search"""
+    floored: np.ndarray
+    """how many alpha_i hit the floor"""
+
+
+class DiscValues(NamedTuple):
+    """Q(s, .) of one chaser on a square grid over its action disc."""
+
+    grid: np.ndarray
+    """coordinates of the grid on each axis, (n,)"""
+    q: np.ndarray
+    """Q on grid x grid, indexed [x, y], NaN outside the disc |a| <= max_move, (n, n)"""
 
 
 def td_target(reward, next_value, terminated, beta: float):
@@ -82,53 +115,29 @@ def init_q_networks(config: ChaseConfig, rng: np.random.Generator, count: int):
     return centres, alphas, weights
 
 
-def step_backend() -> str:
-    """The backend of the Q-learning update (:func:`q_learning_step`) and of the batched
-    engine's world step: ``"numba"`` (compiled kernels, :mod:`chasebook._numba_step`) or
-    ``"numpy"`` (the reference functions ``ngnet.sgd_step`` and ``chase.step_positions``).
-
-    It follows the search backend (:func:`chasebook.argmax.search_backend`):
-    ``CHASEBOOK_SEARCH_BACKEND=numpy`` runs everything in NumPy.  The environment variable
-    ``CHASEBOOK_STEP_BACKEND`` (``numba`` or ``numpy``) selects it on its own, e.g. the NumPy
-    update with the compiled search; ``numba`` needs the numba search backend.
-
-    The compiled world step is bitwise the reference's; the compiled update agrees with the
-    reference to about 1e-15 relative (tested), not bitwise on every CPU, so the same seed
-    gives the same run only with the same backend -- as for the search.
-    """
-    import os
-
-    wanted = os.environ.get("CHASEBOOK_STEP_BACKEND", "")
-    if wanted not in ("", "numba", "numpy"):
-        raise ValueError(f"CHASEBOOK_STEP_BACKEND must be 'numba' or 'numpy', got {wanted!r}")
-    search = search_backend()
-    if wanted == "numba" and search != "numba":
-        raise ValueError("CHASEBOOK_STEP_BACKEND=numba needs the numba search backend "
-                         "(numba installed and CHASEBOOK_SEARCH_BACKEND not 'numpy')")
-    return "numpy" if wanted == "numpy" or search == "numpy" else "numba"
+def _check_stack(x, centres, alphas, weights, per_network) -> None:
+    """The stack of Q-networks :func:`q_learning_step` updates in place, checked."""
+    for name, arr in (("centres", centres), ("alphas", alphas), ("weights", weights)):
+        if not isinstance(arr, np.ndarray) or arr.dtype != np.float64:
+            raise TypeError(f"{name} must be a float64 numpy array (updated in place), got "
+                            f"{getattr(arr, 'dtype', type(arr).__name__)}")
+    if centres.ndim != 3:
+        raise ValueError(f"centres must have shape (P, M, N), got {centres.shape}")
+    p, m, n_in = centres.shape
+    if (x.shape != (p, n_in) or alphas.shape != (p, m) or weights.shape != (p, m, 1)):
+        raise ValueError(f"for {p} networks of {m} units: obs + actions must be ({p}, {n_in}), "
+                         f"alphas ({p}, {m}), weights ({p}, {m}, 1); got {x.shape}, "
+                         f"{alphas.shape}, {weights.shape}")
+    for name, value in per_network.items():
+        if np.shape(value) not in ((), (p,)):
+            raise ValueError(f"{name} must be a scalar or have shape ({p},), got "
+                             f"{np.shape(value)}")
 
 
-def _compiled_update(backend, x, centres, alphas, weights, *per_network) -> bool:
-    """Whether :func:`q_learning_step` runs its update compiled: the numba backend and a stack
-    of Q-networks as the kernel takes it (anything else goes to the reference, which also
-    raises the errors of bad input)."""
-    backend = step_backend() if backend is None else backend
-    if backend == "numpy":
-        return False
-    if backend != "numba":
-        raise ValueError(f"backend must be 'numpy', 'numba' or None, got {backend!r}")
-    shapes_ok = (isinstance(centres, np.ndarray) and isinstance(alphas, np.ndarray)
-                 and isinstance(weights, np.ndarray) and centres.ndim == 3
-                 and x.shape == (centres.shape[0], centres.shape[2])
-                 and alphas.shape == centres.shape[:2]
-                 and weights.shape == centres.shape[:2] + (1,))
-    p = centres.shape[0] if shapes_ok else -1
-    shapes_ok = shapes_ok and all(np.shape(v) in ((), (p,)) for v in per_network)
-    return shapes_ok and all(a.dtype == np.float64 for a in (x, centres, alphas, weights))
-
-
-def greedy_actions(obs: np.ndarray, centres, alphas, weights, mesh: Mesh, scale: float):
-    """§3.3 search for P networks at P observations (P, 4) -> actions (P, 2), values (P,)."""
+def greedy_actions(obs: np.ndarray, centres, alphas, weights, mesh: Mesh,
+                   scale: float) -> StackSearch:
+    """§3.3 search for P networks at P observations (P, 4): actions (P, 2), values (P,) and the
+    search path."""
     return ngnet_mesh_search(obs * scale, centres, alphas, weights[..., 0], mesh)
 
 
@@ -148,30 +157,39 @@ def q_learning_step(obs, actions, rewards, next_obs, terminated, eta, centres, a
     eta : float or array (P,)
         Learning coefficient eta_t of eq. 1.
     backend : {None, "numpy", "numba"}
-        Of the update (see :func:`step_backend`, the default); the search has its own.
+        Of the update (:func:`chasebook.backends.step_backend` by default); the search has its
+        own.
 
     Returns
     -------
-    dict with ``q`` (Q(s, a) before the update), ``target`` (T), ``next_value``
-    (max_a' Q(s', a')) and ``floored`` (alpha floor hits), each (P,).
+    QUpdate
+        ``q`` (Q(s, a) before the update), ``target`` (T), ``next_value`` (max_a' Q(s', a'))
+        and ``floored`` (alpha floor hits), each (P,).
+
+    Raises
+    ------
+    TypeError, ValueError
+        Parameters that are not float64 arrays, or shapes that do not match.
     """
     scale = config.input_scale
-    _, next_value = greedy_actions(next_obs, centres, alphas, weights, mesh, scale)
+    next_value = greedy_actions(next_obs, centres, alphas, weights, mesh, scale).values
     x = np.concatenate([obs * scale, actions], axis=-1)                  # (P, 6)
-    if _compiled_update(backend, x, centres, alphas, weights, rewards, terminated, eta):
-        # the four steps below in one compiled call (chasebook._numba_step.q_update)
-        from chasebook._numba_step import q_update
+    _check_stack(x, centres, alphas, weights,
+                 {"rewards": rewards, "terminated": terminated, "eta": eta})
+    if check_backend(backend, step_backend) == "numba":
+        # the four steps below in one compiled call (chasebook._numba_update.q_update)
+        from chasebook._numba_update import q_update
 
         q, target, floored = q_update(x, rewards, next_value, terminated, eta, centres, alphas,
                                       weights, config)
-        return {"q": q, "target": target, "next_value": next_value, "floored": floored}
+        return QUpdate(q, target, next_value, floored)
     q = predict(x[:, None, :], centres, alphas, weights)[:, 0, 0]
     target = td_target(rewards, next_value, terminated, config.beta)
     d = blended_target(q, target, eta)
     _, floored = sgd_step(x, d[:, None], centres, alphas, weights, config.rho,
                           alpha_floor=config.alpha_floor, learn_centres=config.learn_centres,
                           learn_alphas=config.learn_alphas)
-    return {"q": q, "target": target, "next_value": next_value, "floored": floored}
+    return QUpdate(q, target, next_value, floored)
 
 
 class QAgent:
@@ -197,8 +215,8 @@ class QAgent:
         if net is None:
             if rng is None:
                 raise ValueError("QAgent needs either a net or an rng to draw one")
-            c, a, w = init_q_networks(config, rng, 1)
-            net = NGnet(c[0], a[0], w[0])
+            centres, alphas, weights = init_q_networks(config, rng, 1)
+            net = NGnet(centres[0], alphas[0], weights[0])
         if net.input_dim != INPUT_DIM or net.output_dim != 1:
             raise ValueError(f"a Q-network maps {INPUT_DIM} inputs to 1 output, got {net!r}")
         self.net = net
@@ -228,12 +246,43 @@ class QAgent:
     def greedy(self, obs) -> tuple[np.ndarray, float]:
         """argmax_a Q(s, a) by the §3.3 mesh search: (action (2,), Q value)."""
         obs = self._obs(obs)
-        c, a, w = self._stack()
-        actions, values = greedy_actions(obs[None], c, a, w, self.mesh, self.config.input_scale)
-        return actions[0], float(values[0])
+        found = greedy_actions(obs[None], *self._stack(), self.mesh, self.config.input_scale)
+        return found.actions[0], float(found.values[0])
 
-    def update(self, obs, action, reward: float, next_obs, terminated: bool, eta: float) -> dict:
-        """One Q-learning update toward eq. 1's target (see :func:`q_learning_step`)."""
+    def search(self, obs, mesh: Mesh | None = None) -> SearchResult:
+        """The §3.3 search of Q(s, .) with its path: the action of :meth:`greedy`, its value, the
+        circle centres a_0, ..., a_n and the number of candidates evaluated.
+
+        ``mesh`` defaults to the agent's (from its configuration); another mesh (say a much
+        finer one, for a reference maximum) searches the same Q.
+        """
+        obs = self._obs(obs)
+        mesh = self.mesh if mesh is None else mesh
+        found = greedy_actions(obs[None], *self._stack(), mesh, self.config.input_scale)
+        path = [centre[0] for centre in found.path]
+        evaluations = sum(int(mesh.level_points(path[level], level).valid.sum())
+                          for level in range(len(mesh.radii)))
+        return SearchResult(action=found.actions[0], value=np.float64(found.values[0]),
+                            path=path, evaluations=evaluations)
+
+    def q_over_disc(self, obs, resolution: int = 61) -> DiscValues:
+        """Q(s, a) on a ``resolution x resolution`` grid over the action disc (NaN outside it),
+        the heat maps of Figs. 6-7."""
+        if (not isinstance(resolution, (int, np.integer)) or isinstance(resolution, bool)
+                or resolution < 2):
+            raise ValueError(f"resolution must be an integer >= 2, got {resolution!r}")
+        max_move = self.config.max_move
+        grid = np.linspace(-max_move, max_move, resolution)
+        xx, yy = np.meshgrid(grid, grid, indexing="ij")
+        inside = xx ** 2 + yy ** 2 <= max_move ** 2
+        q = np.full(xx.shape, np.nan)
+        q[inside] = self.q_values(obs, np.stack([xx[inside], yy[inside]], axis=-1))
+        return DiscValues(grid, q)
+
+    def update(self, obs, action, reward: float, next_obs, terminated: bool,
+               eta: float) -> QUpdate:
+        """One Q-learning update toward eq. 1's target (see :func:`q_learning_step`); the
+        fields of the returned :class:`QUpdate` are this network's scalars."""
         obs = self._obs(obs)
         next_obs = self._obs(next_obs, "next_obs")
         action = np.asarray(action, dtype=float)
@@ -243,11 +292,10 @@ class QAgent:
             raise ValueError(f"reward must be finite, got {reward!r}")
         if not 0 < eta <= 1:
             raise ValueError(f"eta must lie in (0, 1], got {eta!r}")
-        c, a, w = self._stack()
         out = q_learning_step(obs[None], action[None], np.array([reward], dtype=float),
-                              next_obs[None], np.array([bool(terminated)]), eta, c, a, w,
+                              next_obs[None], np.array([bool(terminated)]), eta, *self._stack(),
                               self.config, self.mesh)
-        return {k: v[0] for k, v in out.items()}
+        return QUpdate(*(v[0] for v in out))
 
     def copy(self) -> "QAgent":
         return QAgent(self.config, self.net.copy())

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from chasebook.chase import AGENTS, ChaseEnv
+from chasebook.checks import check_seed, progress_bar
 from chasebook.config import ChaseConfig
 from chasebook.ngnet import NGnet
 from chasebook.qlearning import QAgent, init_q_networks
@@ -28,14 +29,9 @@ def trial_generators(seed: int) -> tuple[np.random.Generator, np.random.Generato
     :func:`chasebook.evaluation.episode_generators`), so evaluation episodes never replay
     training ones.
     """
-    _check_seed(seed)
+    check_seed(seed)
     env_ss, init_ss = np.random.SeedSequence([seed, 0]).spawn(2)
     return np.random.default_rng(env_ss), np.random.default_rng(init_ss)
-
-
-def _check_seed(seed) -> None:
-    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
 
 
 def windowed_mean(values, window: int = 10) -> np.ndarray:
@@ -138,8 +134,8 @@ def train(config: ChaseConfig, seed: int, *, n_episodes: int | None = None,
     env_rng, init_rng = trial_generators(seed)
     env = ChaseEnv(config)
     env.np_random = env_rng
-    c, a, w = init_q_networks(config, init_rng, 2)
-    agents = [QAgent(config, NGnet(c[k], a[k], w[k])) for k in range(2)]
+    centres, alphas, weights = init_q_networks(config, init_rng, 2)
+    agents = [QAgent(config, NGnet(centres[k], alphas[k], weights[k])) for k in range(2)]
 
     steps = np.zeros(n_episodes, dtype=int)
     captured = np.zeros(n_episodes, dtype=bool)
@@ -150,7 +146,7 @@ def train(config: ChaseConfig, seed: int, *, n_episodes: int | None = None,
     schedule = snapshot_schedule(config, n_episodes)
     snaps = []
 
-    bar = _progress(n_episodes, progress, f"train seed {seed}")
+    bar = progress_bar(n_episodes, progress, f"train seed {seed}")
     for episode in range(n_episodes):
         if episode in schedule:
             snaps.append([agent.net.copy() for agent in agents])
@@ -165,8 +161,8 @@ def train(config: ChaseConfig, seed: int, *, n_episodes: int | None = None,
                 final = terms[name] or (truncs[name] and not config.bootstrap_truncated)
                 out = agent.update(obs[name], actions[name], rewards[name], next_obs[name],
                                    final, eta)
-                td_sum += abs(out["target"] - out["q"])
-                floor_hits[episode] += out["floored"]
+                td_sum += abs(out.target - out.q)
+                floor_hits[episode] += out.floored
                 n_updates += 1
             returns[episode] += rewards[AGENTS[0]]
             steps[episode] += 1
@@ -191,11 +187,3 @@ def train(config: ChaseConfig, seed: int, *, n_episodes: int | None = None,
         wall_time=time.perf_counter() - start,
     )
 
-
-def _progress(total: int, enabled: bool, desc: str):
-    """A tqdm.auto bar, or None when disabled."""
-    if not enabled:
-        return None
-    from tqdm.auto import tqdm
-
-    return tqdm(total=total, desc=desc, leave=False)

@@ -7,8 +7,8 @@ reader put A and B anywhere around the prey and pick any training snapshot:
 
 * :func:`explorer_frame` computes one view: B's Q on a grid over its action disc, the §3.3 mesh
   search's argmax and the centres of its search circles, and Fig. 2's case-1 region for that
-  position of A.  It is plain data (:class:`ExplorerFrame`), computed through
-  :meth:`chasebook.qlearning.QAgent.q_values` and :func:`chasebook.argmax.ngnet_mesh_search`;
+  position of A.  It is plain data (:class:`ExplorerFrame`), computed by
+  :func:`chasebook.experiments.q_snapshot`, as Figs. 6-7 are;
 * :func:`q_explorer` wires sliders to it -- an ipywidgets box for a live kernel (JupyterLab,
   ``%matplotlib inline`` is enough, no ipympl);
 * :func:`static_explorer` is the fallback for the static book: the same frames for a sequence
@@ -28,13 +28,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from chasebook.argmax import Mesh, ngnet_mesh_search
 from chasebook.chase import CASE_1, minimal_image, reward_case
-from chasebook.experiments import A_OFFSET, PAPER_DIRECTIONS, SITUATIONS, QSnapshot
+from chasebook.experiments import QSnapshot, q_snapshot
+from chasebook.situations import A_OFFSET, SITUATIONS
 from chasebook.training import TrainResult
 
 __all__ = [
-    "PositionSnapshot", "ExplorerFrame", "position_snapshot", "explorer_frame",
+    "ExplorerFrame", "position_snapshot", "explorer_frame",
     "circle_situations", "q_explorer", "static_explorer", "MAX_STATIC_FRAMES",
 ]
 
@@ -47,25 +47,10 @@ WORLD_RESOLUTION = 121
 
 # ----------------------------------------------------------------------------- the data
 @dataclass
-class PositionSnapshot(QSnapshot):
-    """A :class:`~chasebook.experiments.QSnapshot` for any positions of A and B.
-
-    It is named after a situation of Fig. 6 (``"B-1"`` ...) only when A and B stand exactly
-    there; otherwise ``direction_error`` is None (the paper reports no direction).
-    """
-
-    @property
-    def direction_error(self):
-        if self.name not in PAPER_DIRECTIONS:
-            return None
-        return super().direction_error
-
-
-@dataclass
 class ExplorerFrame:
     """One view of the Q-explorer."""
 
-    snap: PositionSnapshot
+    snap: QSnapshot
     """B's Q over its action disc, the greedy action and the search path"""
     snapshot: int
     """index of the training snapshot (0 = the initial networks)"""
@@ -132,10 +117,11 @@ def _situation_name(offset_b: np.ndarray, offset_a: np.ndarray) -> str:
 
 # --------------------------------------------------------------------------- computation
 def position_snapshot(agent_b, offset_b, offset_a=A_OFFSET, *, resolution: int = 41,
-                      name: str | None = None) -> PositionSnapshot:
+                      name: str | None = None) -> QSnapshot:
     """Chaser B's Q over its action disc with B and A at ``offset_b``, ``offset_a`` from the prey.
 
-    The same computation as :func:`chasebook.experiments.q_snapshots`, for any positions:
+    The computation of :func:`chasebook.experiments.q_snapshots`
+    (:func:`~chasebook.experiments.q_snapshot`) for any positions:
     B's observation is (prey - B, A - B), each the minimal image on the torus; Q is evaluated
     on a ``resolution x resolution`` grid (NaN outside the disc |a| <= max_move); the greedy
     action and the centres of the search circles come from the §3.3 mesh search.
@@ -155,19 +141,8 @@ def position_snapshot(agent_b, offset_b, offset_a=A_OFFSET, *, resolution: int =
     offset_a = _check_offset("offset_a", offset_a, config.world_size)
     resolution = _check_resolution(resolution)
     obs = minimal_image(np.concatenate([-offset_b, offset_a - offset_b]), config.world_size)
-    grid = np.linspace(-config.max_move, config.max_move, resolution)
-    xx, yy = np.meshgrid(grid, grid, indexing="ij")
-    inside = xx ** 2 + yy ** 2 <= config.max_move ** 2
-    q = np.full(xx.shape, np.nan)
-    q[inside] = agent_b.q_values(obs, np.stack([xx[inside], yy[inside]], axis=-1))
-    net = agent_b.net
-    action, value, path = ngnet_mesh_search(
-        (obs * config.input_scale)[None], net.centres[None], net.alphas[None],
-        net.weights[None, :, 0], Mesh.from_config(config), return_path=True)
-    return PositionSnapshot(
-        name=_situation_name(offset_b, offset_a) if name is None else name,
-        prey=np.zeros(2), chaser_a=offset_a, chaser_b=offset_b, grid=grid, q=q,
-        action=action[0], value=float(value[0]), path=[p[0] for p in path])
+    return q_snapshot(agent_b, obs, _situation_name(offset_b, offset_a) if name is None else name,
+                      offset_b, offset_a, resolution)
 
 
 def _case1_region(offset_a: np.ndarray, config, resolution: int = WORLD_RESOLUTION):

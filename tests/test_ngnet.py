@@ -167,7 +167,7 @@ def test_update_decreases_error_for_small_rho(seed):
     g = net.gradients(x, d)
     sq_norm = sum(float(np.sum(a ** 2)) for a in (g.centres, g.alphas, g.weights))
     rho = 1e-5
-    y_before = net.update(x, d, rho)
+    y_before = net.update(x, d, rho).output
     np.testing.assert_array_equal(y_before, g.output)
     e1 = net.error(x, d)
     assert e1 < e0
@@ -195,9 +195,9 @@ def test_alpha_floor_holds_and_floored_units_are_counted():
     expected_floored = int(np.sum(proposed < floor))
     assert 0 < expected_floored < net.n_units, "test set-up must floor some but not all units"
     before = net.alphas.copy()
-    net.update(x, d, rho, alpha_floor=floor)
+    step = net.update(x, d, rho, alpha_floor=floor)
     assert np.all(net.alphas >= floor)
-    assert net.last_floored == expected_floored
+    assert step.floored == expected_floored
     low = proposed < floor
     np.testing.assert_array_equal(net.alphas[low], floor)
     np.testing.assert_array_equal(net.alphas[~low], proposed[~low])
@@ -206,8 +206,7 @@ def test_alpha_floor_holds_and_floored_units_are_counted():
 
 def test_no_flooring_reports_zero():
     net = random_net(5, m=8, n=3, d=1)
-    net.update(np.zeros(3), np.array([0.1]), 1e-4, alpha_floor=1e-3)
-    assert net.last_floored == 0
+    assert net.update(np.zeros(3), np.array([0.1]), 1e-4, alpha_floor=1e-3).floored == 0
 
 
 @pytest.mark.parametrize("learn_centres, learn_alphas", [(False, True), (True, False),
@@ -215,13 +214,13 @@ def test_no_flooring_reports_zero():
 def test_learn_flags_freeze_centres_or_alphas(learn_centres, learn_alphas):
     net = random_net(9, m=6, n=3, d=1)
     c0, a0, w0 = net.centres.copy(), net.alphas.copy(), net.weights.copy()
-    net.update(np.array([0.1, 0.2, -0.3]), np.array([3.0]), 0.5, learn_centres=learn_centres,
-               learn_alphas=learn_alphas)
+    step = net.update(np.array([0.1, 0.2, -0.3]), np.array([3.0]), 0.5,
+                      learn_centres=learn_centres, learn_alphas=learn_alphas)
     assert np.array_equal(net.centres, c0) == (not learn_centres)
     assert np.array_equal(net.alphas, a0) == (not learn_alphas)
     assert not np.array_equal(net.weights, w0)        # eq. 8 always applies
     if not learn_alphas:
-        assert net.last_floored == 0
+        assert step.floored == 0
 
 
 def test_update_uses_gradients_at_the_old_parameters():
@@ -249,12 +248,12 @@ def test_batched_sgd_step_equals_single_updates_bitwise(seed):
     singles = [NGnet(centres[k], alphas[k], weights[k]) for k in range(p)]
     y, floored = sgd_step(x, d, centres, alphas, weights, rho, alpha_floor=0.1)
     for k, net in enumerate(singles):
-        y_k = net.update(x[k], d[k], float(rho[k]), alpha_floor=0.1)
+        y_k, floored_k = net.update(x[k], d[k], float(rho[k]), alpha_floor=0.1)
         assert np.array_equal(y[k], y_k)
         assert np.array_equal(centres[k], net.centres)
         assert np.array_equal(alphas[k], net.alphas)
         assert np.array_equal(weights[k], net.weights)
-        assert floored[k] == net.last_floored
+        assert floored[k] == floored_k
     assert floored.sum() > 0, "the set-up should exercise the floor"
 
 

@@ -1,0 +1,268 @@
+"""Numba kernel for the Q-learning update of eq. 1 and eqs. 5-8 (default backend).
+
+:func:`q_update` is predict at (s, a), the target of eq. 1, the blend, and one step of eq. 5
+with the gradients of eqs. 6-8 (:func:`chasebook.ngnet.sgd_step`), for P networks, in place;
+:func:`engine_update` is the same for the packed state of the batched engine.  The NumPy
+functions stay the readable reference; these are tested against them.
+
+Within rounding of the reference
+--------------------------------
+The kernel writes the reference's expressions in the reference's order, but evaluates
+``log``/``exp`` with libm (NumPy may use its own SIMD versions) and computes Q(s, a) once where
+the reference computes it twice (``predict``, then again inside ``gradients``); the parameters
+agree with the reference to about 1e-15 relative (tested below 1e-12), the alpha-floor counts
+exactly.  Each network is computed by the same scalar code whatever P is and whichever other
+networks share the call, so :class:`~chasebook.qlearning.QAgent` (P = 1) and the engine
+(P = 2B) get bitwise the same numbers.
+
+Dispatch: :func:`chasebook.backends.step_backend`.  The kernels are compiled once and cached
+(``cache=True``); they call no compiled function of another module, since numba's cache would
+not notice a change there -- hence the copy of the pairwise sum of
+:mod:`chasebook._numba_search` below (a test ties the two together and to ``np.sum``).  One
+constant is taken from :mod:`chasebook.ngnet` (``LOG_2PI``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from chasebook.config import ChaseConfig
+from chasebook.ngnet import LOG_2PI
+
+__all__ = ["params", "q_update", "engine_update", "pairwise_sum"]
+
+# layout of the float64 parameter vector of :func:`params`
+(_BETA, _RHO, _FLOOR, _LEARN_C, _LEARN_A, _N_PARAMS) = range(6)
+
+
+def params(config: ChaseConfig) -> np.ndarray:
+    """The learner's part of the configuration as the kernels take it (one float64 vector)."""
+    p = np.zeros(_N_PARAMS)
+    p[_BETA] = config.beta
+    p[_RHO] = config.rho
+    p[_FLOOR] = config.alpha_floor
+    p[_LEARN_C] = bool(config.learn_centres)
+    p[_LEARN_A] = bool(config.learn_alphas)
+    return p
+
+
+_jit = njit(cache=True, error_model="numpy")
+
+
+# ---------------------------------------------------------------- NumPy's pairwise sum
+# The same two functions stand in chasebook._numba_search: numba's cache does not notice a change
+# in a compiled function of another module, so neither module calls the other's.  A test ties
+# the copies together and to np.sum.
+@_jit
+def _pairwise_block(a, lo, n):
+    """Sum of a[lo:lo+n], n <= 128, in NumPy's order (eight accumulators)."""
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res += a[lo + i]
+        return res
+    r0 = a[lo]
+    r1 = a[lo + 1]
+    r2 = a[lo + 2]
+    r3 = a[lo + 3]
+    r4 = a[lo + 4]
+    r5 = a[lo + 5]
+    r6 = a[lo + 6]
+    r7 = a[lo + 7]
+    i = 8
+    stop = n - n % 8
+    while i < stop:
+        r0 += a[lo + i]
+        r1 += a[lo + i + 1]
+        r2 += a[lo + i + 2]
+        r3 += a[lo + i + 3]
+        r4 += a[lo + i + 4]
+        r5 += a[lo + i + 5]
+        r6 += a[lo + i + 6]
+        r7 += a[lo + i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@_jit
+def pairwise_sum(a, lo, n):
+    """Sum of a[lo:lo+n] in NumPy's pairwise order for any n (bitwise ``np.sum`` of a
+    contiguous float64 row): blocks of at most 128 terms, each longer range split at
+    ``n // 2 - (n // 2) % 8``.  The recursion runs on an explicit stack (numba cannot cache
+    recursive functions)."""
+    if n <= 128:
+        return _pairwise_block(a, lo, n)
+    starts = np.empty(64, dtype=np.int64)
+    counts = np.empty(64, dtype=np.int64)
+    stage = np.empty(64, dtype=np.int64)      # 0: not split, 1: left half pending, 2: right
+    left = np.empty(64)
+    depth = 0
+    starts[0] = lo
+    counts[0] = n
+    stage[0] = 0
+    while True:
+        m = counts[depth]
+        if m > 128:                            # split: the left half first
+            half = m // 2
+            half -= half % 8
+            stage[depth] = 1
+            depth += 1
+            starts[depth] = starts[depth - 1]
+            counts[depth] = half
+            continue
+        value = _pairwise_block(a, starts[depth], m)
+        while True:                            # hand the value to the ranges above
+            if depth == 0:
+                return value
+            depth -= 1
+            if stage[depth] == 1:              # left half done: start the right half
+                left[depth] = value
+                stage[depth] = 2
+                half = counts[depth] // 2
+                half -= half % 8
+                depth += 1
+                starts[depth] = starts[depth - 1] + half
+                counts[depth] = counts[depth - 1] - half
+                break
+            value = left[depth] + value        # both halves done
+
+
+@_jit
+def _update_net(x, reward, next_value, final, eta, centres, alphas, weights, prm, diff, sq, act,
+                tmp):
+    """One Q-learning update of one network (centres (M, N), alphas (M,), weights (M, 1)) in place:
+    predict at x, T (eq. 1), d = Q + eta (T - Q), one step of eq. 5 with eqs. 6-8 at the
+    old parameters, alphas floored.  Returns (Q(s, a), T, units floored)."""
+    m = centres.shape[0]
+    n_in = centres.shape[1]
+    half_n = 0.5 * n_in
+    top = -np.inf
+    for i in range(m):
+        s = 0.0
+        for d in range(n_in):
+            v = x[d] - centres[i, d]
+            diff[i, d] = v
+            s += v * v
+        sq[i] = s
+        lg = half_n * (math.log(alphas[i]) - LOG_2PI) - (0.5 * alphas[i]) * s
+        act[i] = lg
+        if lg > top or lg != lg:        # np.max: NaN wins
+            top = lg
+    for i in range(m):
+        act[i] = math.exp(act[i] - top)
+    total = pairwise_sum(act, 0, m)
+    for i in range(m):
+        act[i] = act[i] / total
+        tmp[i] = act[i] * weights[i, 0]
+    y = pairwise_sum(tmp, 0, m)
+    target = reward if final else reward + prm[_BETA] * next_value
+    d_blend = y + eta * (target - y)
+    err = y - d_blend
+    rho = prm[_RHO]
+    floor = prm[_FLOOR]
+    learn_c = prm[_LEARN_C] != 0.0
+    learn_a = prm[_LEARN_A] != 0.0
+    floored = 0
+    for i in range(m):
+        n_i = act[i]
+        s_i = (weights[i, 0] - y) * err
+        if learn_c:
+            coef = (alphas[i] * n_i) * s_i
+            for d in range(n_in):
+                centres[i, d] -= rho * (coef * diff[i, d])
+        if learn_a:
+            g_a = ((0.5 * n_i) * (sq[i] - n_in / alphas[i])) * (-s_i)
+            alphas[i] -= rho * g_a
+            if alphas[i] < floor:
+                alphas[i] = floor
+                floored += 1
+        weights[i, 0] -= rho * (n_i * err)
+    return y, target, floored
+
+@_jit
+def _q_update(x, rewards, next_value, terminated, eta, centres, alphas, weights, prm,
+              q_out, target_out, floored_out):
+    p_count, m, n_in = centres.shape
+    diff = np.empty((m, n_in))
+    sq = np.empty(m)
+    act = np.empty(m)
+    tmp = np.empty(m)
+    for p in range(p_count):
+        q, tg, fl = _update_net(x[p], rewards[p], next_value[p], terminated[p], eta[p],
+                                centres[p], alphas[p], weights[p], prm, diff, sq, act, tmp)
+        q_out[p] = q
+        target_out[p] = tg
+        floored_out[p] = fl
+
+@_jit
+def _engine_update(state, actions, reward, next_value, final, eta, centres, alphas,
+                   weights, prm, td, hits):
+    """The update of both chasers of every trial (networks 2k, 2k + 1 of trial k), with
+    x = (state, action); adds |T - Q| (A, then B) to td and the floor hits to hits."""
+    p_count, m, n_in = centres.shape
+    ns = state.shape[1]
+    diff = np.empty((m, n_in))
+    sq = np.empty(m)
+    act = np.empty(m)
+    tmp = np.empty(m)
+    x = np.empty(n_in)
+    for p in range(p_count):
+        k = p // 2
+        for d in range(ns):
+            x[d] = state[p, d]
+        for d in range(n_in - ns):
+            x[ns + d] = actions[p, d]
+        q, tg, fl = _update_net(x, reward[k], next_value[p], final[k], eta[k],
+                                centres[p], alphas[p], weights[p], prm, diff, sq, act, tmp)
+        td[k] += abs(tg - q)
+        hits[k] += fl
+
+
+# ------------------------------------------------------------------------ Python entry points
+def _c_f64(a) -> bool:
+    return type(a) is np.ndarray and a.dtype == np.float64 and a.flags.c_contiguous
+
+
+def q_update(x, rewards, next_value, terminated, eta, centres, alphas, weights,
+             config: ChaseConfig):
+    """Compiled update half of :func:`chasebook.qlearning.q_learning_step` for P networks,
+    in place: returns (Q(s, a), T, floored), each (P,).
+
+    ``x`` (P, N), ``centres`` (P, M, N), ``alphas`` (P, M), ``weights`` (P, M, 1); ``rewards``,
+    ``next_value``, ``terminated`` and ``eta`` broadcast to (P,).  Parameter arrays that are
+    not C-contiguous float64 are updated through a contiguous copy.
+    """
+    p_count = centres.shape[0]
+    xs = np.ascontiguousarray(x, dtype=np.float64)
+    r = np.ascontiguousarray(np.broadcast_to(np.asarray(rewards, dtype=np.float64), (p_count,)))
+    nv = np.ascontiguousarray(np.broadcast_to(np.asarray(next_value, dtype=np.float64),
+                                              (p_count,)))
+    term = np.ascontiguousarray(np.broadcast_to(np.asarray(terminated, dtype=np.bool_),
+                                                (p_count,)))
+    e = np.ascontiguousarray(np.broadcast_to(np.asarray(eta, dtype=np.float64), (p_count,)))
+    work = [arr if _c_f64(arr) else np.ascontiguousarray(arr, dtype=np.float64)
+            for arr in (centres, alphas, weights)]
+    q = np.empty(p_count)
+    target = np.empty(p_count)
+    floored = np.empty(p_count, dtype=np.int64)
+    _q_update(xs, r, nv, term, e, work[0], work[1], work[2], params(config), q, target, floored)
+    for orig, new in zip((centres, alphas, weights), work):
+        if new is not orig:
+            orig[...] = new
+    return q, target, floored
+
+
+def engine_update(state, actions, reward, next_value, final, eta, centres, alphas, weights,
+                  prm, td, hits) -> None:
+    """The update of the 2b networks of b trials in place (networks 2k, 2k + 1 of trial k), with
+    x = (state, action); adds |T - Q| (A, then B) to ``td`` and the floor hits to ``hits``.
+    ``prm`` is :func:`params`; all arrays C-contiguous, no checks (the engine's call)."""
+    _engine_update(state, actions, reward, next_value, final, eta, centres, alphas, weights,
+                   prm, td, hits)

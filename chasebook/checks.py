@@ -1,0 +1,49 @@
+"""Argument checks and the progress bar shared by the training loops (one copy of each).
+
+Every check raises ``ValueError`` naming the argument and the value it got.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+__all__ = ["is_real", "is_int", "check_int", "check_seed", "progress_bar"]
+
+
+def is_real(value: Any) -> bool:
+    """A real number (Python or NumPy), not a bool."""
+    return (isinstance(value, (int, float, np.integer, np.floating))
+            and not isinstance(value, (bool, np.bool_)))
+
+
+def is_int(value: Any) -> bool:
+    """An integer (Python or NumPy), not a bool."""
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+
+
+def check_int(name: str, value: Any, minimum: int) -> int:
+    """``value`` as an int if it is an integer >= ``minimum``."""
+    if not is_int(value) or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def check_seed(seed: Any, name: str = "seed", *, allow_none: bool = False) -> None:
+    """A seed is a non-negative integer (or None where ``allow_none``)."""
+    if seed is None and allow_none:
+        return
+    if not is_int(seed) or seed < 0:
+        wanted = "None or a non-negative integer" if allow_none else "a non-negative integer"
+        raise ValueError(f"{name} must be {wanted}, got {seed!r}")
+
+
+def progress_bar(total: int, enabled: bool, desc: str):
+    """A ``tqdm.auto`` bar over ``total`` items, or None when disabled (tqdm comes with the
+    ``progress`` extra)."""
+    if not enabled:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, leave=False)

@@ -1,0 +1,47 @@
+"""One step of many independent episodes at once: the part training and evaluation share.
+
+Each running episode (a training trial, or an evaluation episode) owns a random generator and
+draws its step's randomness from it in the order of
+:func:`chasebook.chase.draw_step_randomness`; the world of all of them then moves in one call of
+the world step -- the NumPy reference :func:`chasebook.chase.step_positions` or its bitwise
+compiled twin, as :func:`chasebook.backends.step_backend` says.  The NumPy loop of the batched
+engine and :func:`chasebook.evaluation.run_episodes` both step through :func:`advance`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from chasebook.backends import step_backend
+from chasebook.chase import StepOutcome, draw_step_randomness, step_positions
+from chasebook.config import ChaseConfig
+
+__all__ = ["draw_steps", "world_step", "advance"]
+
+
+def draw_steps(rngs, rows, config: ChaseConfig) -> tuple[np.ndarray, np.ndarray]:
+    """The step's draws of the episodes ``rows``, each from its own generator ``rngs[i]``:
+    ``z`` (b, 2) and ``u`` (b, 1 + 2K)."""
+    z = np.empty((len(rows), 2))
+    u = np.empty((len(rows), 1 + 2 * config.prey_candidates))
+    for k, i in enumerate(rows):
+        z[k], u[k] = draw_step_randomness(rngs[i], config)
+    return z, u
+
+
+def world_step():
+    """The world step of the current backend: :func:`chasebook.chase.step_positions` or the
+    compiled :func:`chasebook._numba_world.step_positions` (bitwise the same)."""
+    if step_backend() == "numba":
+        from chasebook._numba_world import step_positions as compiled
+
+        return compiled
+    return step_positions
+
+
+def advance(config: ChaseConfig, positions: np.ndarray, actions: np.ndarray, rngs, rows,
+            step=None) -> StepOutcome:
+    """Move the episodes ``rows`` (positions (b, 3, 2), actions (b, 2, 2)) by one step, each
+    with its own draws; ``step`` defaults to :func:`world_step`'s."""
+    z, u = draw_steps(rngs, rows, config)
+    return (world_step() if step is None else step)(positions, actions, z, u, config)

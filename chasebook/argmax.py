@@ -38,6 +38,8 @@ __all__ = [
     "ngnet_mesh_search_numpy",
     "brute_force_argmax",
     "disc_grid",
+    "state_exponents",
+    "level_values",
 ]
 
 
@@ -108,7 +110,7 @@ def brute_force_argmax(f, resolution: int = 201, max_move: float = 1.0) -> Searc
 
 
 # ------------------------------------------------------------------------- fast NGnet search
-def _state_exponent(state_x, centres, alphas):
+def state_exponents(state_x, centres, alphas):
     """c_i = log of the normalisation of g_i plus the state part of its exponent: (P, M)."""
     n_state = state_x.shape[-1]
     diff = state_x[..., None, :] - centres[..., :n_state]
@@ -116,7 +118,7 @@ def _state_exponent(state_x, centres, alphas):
     return log_gaussian_exponent(sq, alphas, centres.shape[-1])
 
 
-def _level_values(c, centres, alphas, weights, xs, ys):
+def level_values(c, centres, alphas, weights, xs, ys):
     """Numerator and denominator of Q on the (n x n) grid xs x ys, factorised: (P, n, n) each.
 
     Both carry the same per-network factor exp(-shift), which cancels in their ratio.
@@ -179,7 +181,7 @@ def ngnet_mesh_search_numpy(state_x: np.ndarray, centres: np.ndarray, alphas: np
     factorised sum underflows (below :data:`chasebook.mesh.UNDERFLOW`) those networks are re-evaluated in the log domain.
     """
     p = state_x.shape[0]
-    c = _state_exponent(state_x, centres, alphas)
+    c = state_exponents(state_x, centres, alphas)
     centre = np.zeros((p, 2))
     path = [centre.copy()]
     values = np.full(p, -np.inf)
@@ -187,7 +189,7 @@ def ngnet_mesh_search_numpy(state_x: np.ndarray, centres: np.ndarray, alphas: np
     rows = np.arange(p)
     for level in range(len(mesh.radii)):
         xs, ys, valid = mesh.level_points(centre, level)
-        num, den = _level_values(c, centres, alphas, weights, xs, ys)
+        num, den = level_values(c, centres, alphas, weights, xs, ys)
         low = valid & (den < UNDERFLOW)
         with np.errstate(divide="ignore", invalid="ignore"):
             q = num / den

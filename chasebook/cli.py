@@ -33,6 +33,7 @@ def _save_figure(fig, out: Path, name: str, written: list) -> None:
 
 def cmd_reproduce(args) -> int:
     from chasebook import experiments as ex
+    from chasebook.situations import SITUATIONS
     from chasebook import plotting
     from chasebook.config import ChaseConfig
     from chasebook.io import save_agents, save_result
@@ -82,7 +83,7 @@ def cmd_reproduce(args) -> int:
                                 "final_spread": s.final_spread,
                                 "relapses": s.relapses.tolist()} for arm, s in stab.items()},
             "fig7_direction_error_deg": {name: errors[:, k].tolist()
-                                         for k, name in enumerate(ex.SITUATIONS)},
+                                         for k, name in enumerate(SITUATIONS)},
         }
         _save_figure(plotting.plot_learning_curves(ablation, baselines=evaluation,
                                                    title=f"Fig. 3 ({label} configuration)"),

@@ -236,8 +236,7 @@ def direct_q(state, centres, alphas, weights):
 def test_ngnet_search_equals_generic_search_on_the_direct_network(seed, mesh):
     p = 8
     state, centres, alphas, weights = random_stack(seed, p)
-    actions, values, path = ngnet_mesh_search(state, centres, alphas, weights, mesh,
-                                              return_path=True)
+    actions, values, path = ngnet_mesh_search(state, centres, alphas, weights, mesh)
     assert actions.shape == (p, 2) and values.shape == (p,)
     for k in range(p):
         ref = mesh_search(direct_q(state[k], centres[k], alphas[k], weights[k]), mesh)
@@ -251,15 +250,15 @@ def test_ngnet_search_equals_generic_search_on_the_direct_network(seed, mesh):
 @pytest.mark.parametrize("seed", range(3))
 def test_ngnet_search_is_independent_of_the_stack_size(seed):
     state, centres, alphas, weights = random_stack(seed, 20)
-    stacked_a, stacked_v = ngnet_mesh_search(state, centres, alphas, weights, DEFAULT)
+    stacked_a, stacked_v, _ = ngnet_mesh_search(state, centres, alphas, weights, DEFAULT)
     for k in (0, 7, 19):
-        alone_a, alone_v = ngnet_mesh_search(state[k:k + 1], centres[k:k + 1],
+        alone_a, alone_v, _ = ngnet_mesh_search(state[k:k + 1], centres[k:k + 1],
                                              alphas[k:k + 1], weights[k:k + 1], DEFAULT)
         assert np.array_equal(alone_a[0], stacked_a[k])
         assert np.array_equal(alone_v[0], stacked_v[k])
     # and of the other members of the stack
     shuffled = np.random.default_rng(seed).permutation(20)
-    sa, sv = ngnet_mesh_search(state[shuffled], centres[shuffled], alphas[shuffled],
+    sa, sv, _ = ngnet_mesh_search(state[shuffled], centres[shuffled], alphas[shuffled],
                                weights[shuffled], DEFAULT)
     assert np.array_equal(sa, stacked_a[shuffled]) and np.array_equal(sv, stacked_v[shuffled])
 
@@ -282,7 +281,7 @@ def test_state_far_from_every_centre_matches_the_log_domain_evaluation():
     with np.errstate(under="ignore"):
         assert np.all(np.exp(log_gaussians(x, centres[0], alphas[0])) == 0.0)
     with np.errstate(over="raise", divide="raise", invalid="raise"):
-        actions, values = ngnet_mesh_search(state, centres, alphas, weights, DEFAULT)
+        actions, values, _ = ngnet_mesh_search(state, centres, alphas, weights, DEFAULT)
     assert np.all(np.isfinite(values)) and np.all(np.isfinite(actions))
     spread = []
     for k in range(p):
@@ -303,17 +302,18 @@ def test_fallback_where_the_factorised_sums_underflow(seed):
     redo those networks in the log domain and agree with the direct evaluation.  The weights
     peak inside the cluster, so the maximum lies where Q varies smoothly (no exact plateaus
     whose ties could be broken differently by rounding)."""
-    from chasebook.argmax import _TINY, _level_values, _state_exponent
+    from chasebook.argmax import level_values, state_exponents
+    from chasebook.mesh import UNDERFLOW
 
     state, centres, alphas, weights = underflow_cluster(seed)
     # set-up check: the level-0 factorised denominators vanish at some valid candidates
     xs, ys, valid = DEFAULT.level_points(np.zeros((1, 2)), 0)
-    _, den = _level_values(_state_exponent(state, centres, alphas), centres, alphas, weights,
-                           xs, ys)
-    assert np.any(valid & (den == 0.0)) and np.any(valid & (den < _TINY))
+    _, den = level_values(state_exponents(state, centres, alphas), centres, alphas, weights,
+                          xs, ys)
+    assert np.any(valid & (den == 0.0)) and np.any(valid & (den < UNDERFLOW))
 
     with np.errstate(over="raise", divide="raise", invalid="raise"):
-        actions, values = ngnet_mesh_search(state, centres, alphas, weights, DEFAULT)
+        actions, values, _ = ngnet_mesh_search(state, centres, alphas, weights, DEFAULT)
     ref = mesh_search(direct_q(state[0], centres[0], alphas[0], weights[0]), DEFAULT)
     assert np.isfinite(values[0])
     assert np.array_equal(actions[0], ref.action)
@@ -327,7 +327,7 @@ def test_partial_underflow_mixed_stack():
     state[2] = 40.0
     centres[2, :, :4] = 0.0
     alphas[2] = 30.0
-    actions, values = ngnet_mesh_search(state, centres, alphas, weights, DEFAULT)
+    actions, values, _ = ngnet_mesh_search(state, centres, alphas, weights, DEFAULT)
     for k in range(4):
         ref = mesh_search(direct_q(state[k], centres[k], alphas[k], weights[k]), DEFAULT)
         assert np.array_equal(actions[k], ref.action)
@@ -355,6 +355,6 @@ def test_ngnet_search_with_a_two_point_mesh_stays_in_the_disc():
     except ValueError:
         return
     state, centres, alphas, weights = random_stack(0, 2)
-    actions, values = ngnet_mesh_search(state, centres, alphas, weights, mesh)
+    actions, values, _ = ngnet_mesh_search(state, centres, alphas, weights, mesh)
     assert np.all(np.linalg.norm(actions, axis=1) <= mesh.max_move)
     assert np.all(np.isfinite(values))

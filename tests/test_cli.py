@@ -11,6 +11,7 @@ import pytest
 
 from chasebook import ChaseConfig, load_agents, load_result
 from chasebook import experiments as ex
+from chasebook.situations import SITUATIONS
 from chasebook import plotting
 from chasebook.cli import main
 
@@ -41,7 +42,7 @@ def test_reproduce_quick_writes_every_artefact(quick_run):
             assert meta["seed"] == k
         entry = summary["configs"][label]
         assert len(entry["learned_mean_steps"]) == trials
-        assert set(entry["fig7_direction_error_deg"]) == set(ex.SITUATIONS)
+        assert set(entry["fig7_direction_error_deg"]) == set(SITUATIONS)
         assert set(entry["stability"]) == {"annealed", "constant"}
     for fig in ("fig6", "evaluation"):
         assert (quick_run / f"{fig}.png").is_file()

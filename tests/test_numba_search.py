@@ -12,10 +12,6 @@ direct values equal to 1e-13 relative (a tie at the level of rounding).
 
 from __future__ import annotations
 
-import subprocess
-import sys
-import textwrap
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -24,11 +20,9 @@ from hypothesis import strategies as st
 from chasebook import _numba_search as nbs
 from chasebook.argmax import Mesh, mesh_search
 from chasebook.argmax import ngnet_mesh_search_numpy as ngnet_mesh_search
-from chasebook.ngnet import _LOG_2PI, predict
+from chasebook.ngnet import LOG_2PI, predict
 
 from _stacks import underflow_cluster
-
-needs_numba = pytest.mark.skipif(not nbs.available(), reason="numba is not installed")
 
 DEFAULT = Mesh()
 PAPER = Mesh(points=9, radii=tuple(0.95 * 0.05 ** n for n in range(4)))
@@ -64,8 +58,20 @@ def direct_q(state, centres, alphas, weights):
     return f
 
 
-def numba_search(*stack, mesh=DEFAULT, parallel=False):
-    return nbs.ngnet_mesh_search_numba(*stack, mesh, return_path=True, parallel=parallel)
+def numba_search(*stack, mesh=DEFAULT):
+    return nbs.ngnet_mesh_search_numba(*stack, mesh)
+
+
+def run_kernel(state, centres, alphas, weights, mesh):
+    """The buffered kernel call: ``path`` (levels + 1, P, 2) and ``info`` (2, P) = (values,
+    levels redone in the log domain)."""
+    kmesh = nbs.kernel_mesh(mesh)
+    p = state.shape[0]
+    path = np.empty((len(mesh.radii) + 1, p, 2))
+    info = np.empty((2, p))
+    args = [np.ascontiguousarray(a, dtype=np.float64) for a in (state, centres, alphas, weights)]
+    nbs.search_into(*args, kmesh, path, info)
+    return path, info
 
 
 def assert_values_close(got, ref, weights, c=None):
@@ -91,7 +97,7 @@ def compare(stack, mesh, *, strict):
     the number of networks whose paths parted.
     """
     state, centres, alphas, weights = stack
-    ra, rv, rpath = ngnet_mesh_search(state, centres, alphas, weights, mesh, return_path=True)
+    ra, rv, rpath = ngnet_mesh_search(state, centres, alphas, weights, mesh)
     ga, gv, gpath = numba_search(*stack, mesh=mesh)
     c = state_exponents(state, centres, alphas)
     assert ga.shape == ra.shape and gv.shape == rv.shape and len(gpath) == len(rpath)
@@ -121,45 +127,12 @@ def compare(stack, mesh, *, strict):
 def state_exponents(state, centres, alphas):
     n_in = centres.shape[-1]
     diff = state[:, None, :] - centres[..., :state.shape[-1]]
-    return 0.5 * n_in * (np.log(alphas) - _LOG_2PI) - 0.5 * alphas * np.sum(diff ** 2, -1)
+    return 0.5 * n_in * (np.log(alphas) - LOG_2PI) - 0.5 * alphas * np.sum(diff ** 2, -1)
 
 
 # ----------------------------------------------------------------------------- the module
-def test_available_reports_numba():
-    try:
-        import numba  # noqa: F401
-    except ImportError:
-        assert not nbs.available()
-    else:
-        assert nbs.available()
-
-
-def test_module_imports_without_numba():
-    code = textwrap.dedent("""
-        import sys
-        class Block:
-            def find_spec(self, name, path=None, target=None):
-                if name == "numba" or name.startswith("numba."):
-                    raise ImportError("numba blocked for the test")
-        sys.meta_path.insert(0, Block())
-        import numpy as np
-        from chasebook import _numba_search as nbs
-        from chasebook.argmax import Mesh
-        assert not nbs.available()
-        try:
-            nbs.ngnet_mesh_search_numba(np.zeros((1, 4)), np.zeros((1, 3, 6)), np.ones((1, 3)),
-                                        np.zeros((1, 3)), Mesh())
-        except RuntimeError:
-            print("ok")
-    """)
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         timeout=120)
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "ok"
-
 
 # --------------------------------------------------------------- agreement, benign regime
-@needs_numba
 @pytest.mark.parametrize("mesh", MESHES, ids=MESH_IDS)
 @pytest.mark.parametrize("ns", [4, 6, 9])
 def test_same_actions_and_values_as_numpy(mesh, ns):
@@ -170,7 +143,6 @@ def test_same_actions_and_values_as_numpy(mesh, ns):
         compare(stack, mesh, strict=True)
 
 
-@needs_numba
 @pytest.mark.parametrize("mesh", [DEFAULT, SMALL_MOVE, EVEN], ids=["default", "small-move",
                                                                    "even"])
 def test_same_actions_and_values_as_the_direct_search(mesh):
@@ -186,7 +158,6 @@ def test_same_actions_and_values_as_the_direct_search(mesh):
         assert np.linalg.norm(ga[k]) <= mesh.max_move
 
 
-@needs_numba
 @settings(max_examples=60, deadline=None)
 @given(seed=st.integers(0, 2 ** 32 - 1), p=st.integers(1, 6), m=st.integers(5, 40),
        log_alpha=st.floats(-3.0, 3.5), mesh=st.sampled_from(MESHES))
@@ -197,7 +168,6 @@ def test_agreement_property(seed, p, m, log_alpha, mesh):
     compare(stack, mesh, strict=True)
 
 
-@needs_numba
 @settings(max_examples=60, deadline=None)
 @given(seed=st.integers(0, 2 ** 32 - 1), p=st.integers(1, 6), m=st.integers(1, 60),
        log_alpha=st.floats(-4.0, 9.0), state_scale=st.sampled_from([1.0, 3.0, 30.0]),
@@ -211,7 +181,6 @@ def test_agreement_property_any_regime(seed, p, m, log_alpha, state_scale, mesh)
     compare(stack, mesh, strict=False)
 
 
-@needs_numba
 def test_centres_exactly_on_grid_points():
     """Unit centres on mesh points of the first two levels (the recurrence then starts at the
     peak itself, d0 = 0) and exactly half-way between two points (d0 = +-h/2)."""
@@ -226,7 +195,7 @@ def test_centres_exactly_on_grid_points():
     centres[:, ::3, 4] += h / 2                     # half-way along x for a third of them
     compare((state, centres, alphas, weights), DEFAULT, strict=True)
     # centres on the points of the second level around the first network's level-1 centre
-    ra, _, rpath = ngnet_mesh_search(state, centres, alphas, weights, DEFAULT, return_path=True)
+    ra, _, rpath = ngnet_mesh_search(state, centres, alphas, weights, DEFAULT)
     xs1, ys1, _ = DEFAULT.level_points(rpath[1], 1)
     centres2 = centres.copy()
     centres2[:, :10, 4] = xs1[:, rng.integers(0, 9, 10)]
@@ -234,7 +203,6 @@ def test_centres_exactly_on_grid_points():
     compare((state, centres2, alphas, weights), DEFAULT, strict=True)
 
 
-@needs_numba
 def test_far_state_every_unit_underflows():
     """A state far from every centre: every exp(c_i) underflows (c_i < -745), which the shift by
     the largest exponent absorbs.  All units share their state coordinates and alpha, so Q(s, .)
@@ -257,14 +225,13 @@ def test_far_state_every_unit_underflows():
         assert_values_close(gv[k], ref.value, weights[k])
 
 
-@needs_numba
 @pytest.mark.parametrize("seed", range(3))
 def test_fallback_where_the_factorised_sums_underflow(seed):
     """The set-up of the NumPy version's fallback test (sharp units clustered around (0, 0.8),
     state far away): the factorised sums vanish at some candidates, the kernel redoes those
     levels in the log domain and agrees with both searches."""
     state, centres, alphas, weights = underflow_cluster(seed)
-    path, info = nbs._run(state, centres, alphas, weights, DEFAULT)
+    path, info = run_kernel(state, centres, alphas, weights, DEFAULT)
     assert info[1, 0] >= 1                          # at least one level fell back
     compare((state, centres, alphas, weights), DEFAULT, strict=True)
     ref = mesh_search(direct_q(state[0], centres[0], alphas[0], weights[0]), DEFAULT)
@@ -272,7 +239,6 @@ def test_fallback_where_the_factorised_sums_underflow(seed):
     assert_values_close(info[0, :1], ref.value, weights)
 
 
-@needs_numba
 def test_fallback_with_smoothly_varying_q():
     """Two close sharp units: far from both, every factorised sum underflows, but their ratio
     (and so Q) still varies smoothly across the mesh -- no plateau, strict agreement."""
@@ -284,13 +250,12 @@ def test_fallback_with_smoothly_varying_q():
     alphas = np.repeat(rng.uniform(1500, 3000, (p, 1)), 2, axis=1)
     weights = rng.normal(size=(p, 2))
     state = np.zeros((p, 4))
-    path, info = nbs._run(state, centres, alphas, weights, DEFAULT)
+    path, info = run_kernel(state, centres, alphas, weights, DEFAULT)
     assert np.all(info[1] >= 1)
     compare((state, centres, alphas, weights), DEFAULT, strict=True)
 
 
 # ------------------------------------------------------------- agreement, flat regimes
-@needs_numba
 @pytest.mark.parametrize("alpha_range", [(1e2, 1e3), (1e3, 1e4)])
 def test_large_alphas_agree_up_to_rounding_ties(alpha_range):
     """Sharp units: Q is flat to rounding over much of the disc, and (alpha >= 1e3) some
@@ -301,12 +266,11 @@ def test_large_alphas_agree_up_to_rounding_ties(alpha_range):
     for _ in range(5):
         stack = random_stack(rng, 20, m=50, alpha_range=alpha_range)
         compare(stack, DEFAULT, strict=False)
-        fallbacks += int(np.sum(nbs._run(*stack, DEFAULT)[1][1]))
+        fallbacks += int(np.sum(run_kernel(*stack, DEFAULT)[1][1]))
     if alpha_range[0] >= 1e3:
         assert fallbacks > 0                        # the log-domain path was exercised
 
 
-@needs_numba
 def test_far_states_agree_up_to_rounding_ties():
     """States far from every centre with independent state centres: one unit dominates
     everywhere, Q is flat to rounding, and every exp(c_i) underflows."""
@@ -322,7 +286,6 @@ def test_far_states_agree_up_to_rounding_ties():
 
 
 # -------------------------------------------------------------------------- determinism
-@needs_numba
 @pytest.mark.parametrize("alpha_range", [(1.0, 30.0), (1e2, 1e4)])
 def test_results_do_not_depend_on_the_stack(alpha_range):
     rng = np.random.default_rng(21)
@@ -338,39 +301,20 @@ def test_results_do_not_depend_on_the_stack(alpha_range):
     assert np.array_equal(pa, sa[perm]) and np.array_equal(pv, sv[perm])
 
 
-@needs_numba
-def test_results_do_not_depend_on_threads():
-    import numba
-
-    rng = np.random.default_rng(22)
-    stack = random_stack(rng, 37, m=50, alpha_range=(0.1, 3000.0))
-    serial = numba_search(*stack, parallel=False)
-    threads = numba.get_num_threads()
-    try:
-        for t in sorted({1, threads}):
-            numba.set_num_threads(t)
-            par = numba_search(*stack, parallel=True)
-            assert np.array_equal(par[0], serial[0]) and np.array_equal(par[1], serial[1])
-            for a, b in zip(par[2], serial[2]):
-                assert np.array_equal(a, b)
-    finally:
-        numba.set_num_threads(threads)
-
-
 # ----------------------------------------------------------------------------- interface
-@needs_numba
 def test_interface_matches_the_numpy_version():
     rng = np.random.default_rng(1)
     state, centres, alphas, weights = random_stack(rng, 3, m=7)
-    a, v = nbs.ngnet_mesh_search_numba(state, centres, alphas, weights, DEFAULT)
+    a, v, path = nbs.ngnet_mesh_search_numba(state, centres, alphas, weights, DEFAULT)
     assert a.shape == (3, 2) and v.shape == (3,) and a.dtype == v.dtype == np.float64
-    a2, v2, path = nbs.ngnet_mesh_search_numba(state, centres, alphas, weights, DEFAULT, True)
-    assert np.array_equal(a, a2) and np.array_equal(v, v2)
+    ref = ngnet_mesh_search(state, centres, alphas, weights, DEFAULT)
+    assert type(ref) is type(nbs.ngnet_mesh_search_numba(state, centres, alphas, weights,
+                                                         DEFAULT))
     assert len(path) == len(DEFAULT.radii) + 1 and all(c.shape == (3, 2) for c in path)
     assert np.array_equal(path[0], np.zeros((3, 2))) and np.array_equal(path[-1], a)
     # weights as (P, M, 1), non-contiguous and integer-typed inputs are accepted
-    a3, v3 = nbs.ngnet_mesh_search_numba(state, np.asfortranarray(centres), alphas,
-                                         weights[..., None], DEFAULT)
+    a3, v3, _ = nbs.ngnet_mesh_search_numba(state, np.asfortranarray(centres), alphas,
+                                            weights[..., None], DEFAULT)
     assert np.array_equal(a3, a) and np.array_equal(v3, v)
     with pytest.raises(ValueError, match="state_x"):
         nbs.ngnet_mesh_search_numba(state[:, :3], centres, alphas, weights, DEFAULT)

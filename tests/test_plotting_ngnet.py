@@ -23,7 +23,6 @@ from chasebook.plotting import (FIG1_POSITIONS, plot_chase_problem,  # noqa: E40
                                 plot_gradient_check, plot_learning_curve,
                                 plot_parameter_paths, plot_regression, plot_units_1d,
                                 plot_units_2d)
-from chasebook.plotting import _ngnet  # noqa: E402
 
 
 @pytest.fixture(autouse=True)
@@ -43,8 +42,10 @@ def plane_net(m=4) -> NGnet:
 
 
 def test_all_names_are_exported_by_the_package():
-    for name in _ngnet.__all__:
-        assert getattr(plotting, name) is getattr(_ngnet, name)
+    for name in ("FIG1_POSITIONS", "plot_chase_problem", "plot_units_1d", "plot_units_2d",
+                 "plot_gradient_check", "plot_regression", "plot_learning_curve",
+                 "plot_parameter_paths"):
+        assert name in plotting.__all__ and hasattr(plotting, name), name
 
 
 # ----------------------------------------------------------------------------------- Fig. 1

@@ -81,9 +81,9 @@ def test_one_terminal_update_of_a_two_unit_network_by_hand():
                  for i in range(2)]                                                    # eq. 7
 
     out = agent.update(obs, action, reward, obs, True, eta)
-    assert out["q"] == pytest.approx(q, rel=1e-13)
-    assert out["target"] == target
-    assert int(out["floored"]) == 0
+    assert out.q == pytest.approx(q, rel=1e-13)
+    assert out.target == target
+    assert int(out.floored) == 0
     np.testing.assert_allclose(agent.net.weights[:, 0], new_w, rtol=1e-13)
     np.testing.assert_allclose(agent.net.centres, new_mu, rtol=1e-13, atol=1e-16)
     np.testing.assert_allclose(agent.net.alphas, new_alpha, rtol=1e-13)
@@ -104,9 +104,9 @@ def test_one_bootstrapped_update_of_a_one_unit_network_by_hand():
     out = agent.update([1.0, 2.0, -1.0, 0.5], [0.3, 0.3], reward, [0.5, -2.0, 3.0, 1.0],
                        False, eta)
     target = reward + 0.9 * w
-    assert out["q"] == w
-    assert out["next_value"] == pytest.approx(w, rel=1e-15)
-    assert out["target"] == pytest.approx(target, rel=1e-15)
+    assert out.q == w
+    assert out.next_value == pytest.approx(w, rel=1e-15)
+    assert out.target == pytest.approx(target, rel=1e-15)
     assert agent.net.weights[0, 0] == pytest.approx(w + 0.1 * eta * (target - w), rel=1e-15)
     assert np.array_equal(agent.net.centres, c0) and np.array_equal(agent.net.alphas, a0)
 
@@ -134,15 +134,15 @@ def test_update_of_a_random_network_follows_eq_1_and_eq_8(seed, terminated):
     w0 = agent.net.weights[:, 0].copy()
 
     out = agent.update(obs, action, reward, next_obs, terminated, eta)
-    assert out["q"] == pytest.approx(q_before, rel=1e-13)
+    assert out.q == pytest.approx(q_before, rel=1e-13)
     if terminated:
-        assert out["target"] == reward
+        assert out.target == reward
     else:
-        assert out["next_value"] == next_best          # the same §3.3 search, bitwise
-        assert out["target"] == pytest.approx(reward + agent.config.beta * next_best, rel=1e-14)
-    d = out["q"] + eta * (out["target"] - out["q"])
+        assert out.next_value == next_best          # the same §3.3 search, bitwise
+        assert out.target == pytest.approx(reward + agent.config.beta * next_best, rel=1e-14)
+    d = out.q + eta * (out.target - out.q)
     np.testing.assert_allclose(agent.net.weights[:, 0] - w0,
-                               -agent.config.rho * (out["q"] - d) * n_i, rtol=1e-9, atol=1e-15)
+                               -agent.config.rho * (out.q - d) * n_i, rtol=1e-9, atol=1e-15)
 
 
 def test_update_moves_q_toward_the_target():
@@ -151,7 +151,7 @@ def test_update_moves_q_toward_the_target():
     q0 = float(agent.q_values(obs, action[None])[0])
     out = agent.update(obs, action, 1.0, obs, True, 0.5)
     q1 = float(agent.q_values(obs, action[None])[0])
-    assert abs(q1 - out["target"]) < abs(q0 - out["target"])
+    assert abs(q1 - out.target) < abs(q0 - out.target)
 
 
 # ------------------------------------------------------------------------- greedy action

@@ -20,7 +20,8 @@ import numpy as np
 import pytest
 
 from chasebook import ChaseConfig, evaluate, load_agents
-from chasebook.experiments import SITUATIONS, baselines, q_snapshots
+from chasebook.experiments import baselines, q_snapshots
+from chasebook.situations import SITUATIONS
 
 DATA = Path(__file__).resolve().parent.parent / "chasebook" / "data"
 SEEDS = range(5)

@@ -12,7 +12,8 @@ import pytest
 
 from chasebook.config import ChaseConfig
 from chasebook.engine import train_batch
-from chasebook.experiments import A_OFFSET, SITUATIONS, q_snapshots
+from chasebook.experiments import q_snapshots
+from chasebook.situations import A_OFFSET, SITUATIONS
 from chasebook.widgets import (MAX_STATIC_FRAMES, circle_situations, explorer_frame,
                                position_snapshot, q_explorer, static_explorer)
 

@@ -10,3 +10,9 @@ from chasebook.plotting._learning import *  # noqa: F401,F403
 from chasebook.plotting._ngnet import *  # noqa: F401,F403
 from chasebook.plotting._qfunction import *  # noqa: F401,F403
 from chasebook.plotting._search import *  # noqa: F401,F403
+from chasebook.plotting._tabular import *  # noqa: F401,F403
+
+from chasebook.plotting import _chase, _learning, _ngnet, _qfunction, _search, _tabular  # noqa: E402
+
+__all__ = [name for module in (_chase, _learning, _ngnet, _qfunction, _search, _tabular)
+           for name in module.__all__]

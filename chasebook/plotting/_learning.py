@@ -8,7 +8,7 @@ from matplotlib.figure import Figure
 from chasebook.plotting._common import fig_ax as _fig_ax
 
 __all__ = ["plot_learning_curves", "plot_single_trials", "plot_evaluation",
-           "plot_eta_schedule", "plot_trajectory_examples"]
+           "plot_diagnostics", "plot_trajectory_examples"]
 
 _STYLE = {"annealed": dict(color="C0", ls="-", label="with annealing"),
           "constant": dict(color="C3", ls="--", label="without annealing")}
@@ -87,16 +87,28 @@ def plot_evaluation(evaluations: dict, *, title: str | None = None, ax=None) -> 
     return fig
 
 
-def plot_eta_schedule(results: dict, *, ax=None) -> Figure:
-    """eta_t and the effective NGnet step eta_t * rho over the episodes of each result."""
-    fig, ax = _fig_ax(ax, (6, 3.2))
-    for label, result in results.items():
-        ax.plot(result.eta * result.config.rho, label=f"{label}: eta_t * rho")
-    ax.set_yscale("log")
-    ax.set_xlabel("episode")
-    ax.set_ylabel("effective step size")
-    ax.set_title("Annealed learning coefficient")
-    ax.legend(fontsize="small")
+def plot_diagnostics(named: dict) -> Figure:
+    """Why a configuration learns, or not: for each labelled list of
+    :class:`chasebook.diagnostics.Diagnostics` (one per trial), the median angle between the
+    chasers' greedy moves and the direction to the prey at each snapshot (90 degrees is a
+    direction-blind policy), and the effective step eta_t * rho of the NGnet output."""
+    fig = Figure(figsize=(8, 3.2), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2)
+    for (label, diags), colour in zip(named.items(), ("0.5", "C3", "C0", "C2", "C4")):
+        for k, d in enumerate(diags):
+            ax1.plot(d.episodes, d.approach_error.mean(axis=1), color=colour, alpha=0.7,
+                     label=label if k == 0 else None)
+            ax2.plot(d.effective_step, color=colour, label=label if k == 0 else None)
+    ax1.axhline(90, color="0.5", ls=":", lw=1)
+    ax1.set_xlabel("episode")
+    ax1.set_ylabel("median direction error (deg)")
+    ax1.set_title("greedy move vs direction to the prey")
+    ax1.legend(fontsize="small")
+    ax2.set_yscale("log")
+    ax2.set_xlabel("episode")
+    ax2.set_ylabel(r"$\rho\,\eta_t$")
+    ax2.set_title("effective step of the NGnet output")
+    ax2.legend(fontsize="small")
     return fig
 
 

@@ -1,14 +1,13 @@
-"""Figures of the chapters *Introduction* and *The normalized Gaussian network*.
+"""Figures of the chapter *The normalized Gaussian network*.
 
-Every function takes data (arrays) or package objects (:class:`chasebook.ngnet.NGnet`,
-:class:`chasebook.config.ChaseConfig`) and returns a :class:`matplotlib.figure.Figure`.  None of
-them computes a result: the most they do is evaluate a given network on a grid of inputs, or
-ask :mod:`chasebook.chase` for the minimal-image vectors between given positions.
+Every function takes data (arrays) or an :class:`chasebook.ngnet.NGnet` and returns a
+:class:`matplotlib.figure.Figure`.  None of them computes a result: the most they do is evaluate
+a given network on a grid of inputs.
 
 References
 ----------
 Tamakoshi, H. & Ishii, S. (2002). Multiagent reinforcement learning applied to a chase problem in
-a continuous world. *Artificial Life and Robotics* 5, 202-206 (Fig. 1; eqs. 2-8).
+a continuous world. *Artificial Life and Robotics* 5, 202-206 (eqs. 2-8).
 """
 
 from __future__ import annotations
@@ -17,18 +16,12 @@ import itertools
 
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
-from matplotlib.patches import Circle, FancyArrowPatch, Patch
+from matplotlib.patches import Circle
 
-from chasebook.chase import CHASER_A, CHASER_B, PREY, minimal_image
-from chasebook.config import ChaseConfig
 from chasebook.ngnet import NGnet
 
 __all__ = [
-    "FIG1_POSITIONS",
-    "plot_chase_problem",
     "plot_units_1d",
     "plot_units_2d",
     "plot_gradient_check",
@@ -36,15 +29,6 @@ __all__ = [
     "plot_learning_curve",
     "plot_parameter_paths",
 ]
-
-_AGENT_COLOURS: dict[str, str] = {"prey": "black", "A": "tab:blue", "B": "tab:orange"}
-"""colour of each agent in every chase figure of the book"""
-
-FIG1_POSITIONS = np.array([[0.7, 3.6],    # prey, near the west edge
-                           [1.5, 3.2],    # A, inside the capture zone
-                           [6.4, 3.3]])   # B, across the edge from the prey
-"""positions ``[prey, A, B]`` drawn by :func:`plot_chase_problem` by default: the prey's capture
-zone and B's move circle both cross the world's edge, and B sees the prey through it"""
 
 _UNIT_COLOURS = plt.get_cmap("tab10").colors
 
@@ -57,110 +41,6 @@ def _as_net(net) -> NGnet:
     if not isinstance(net, NGnet):
         raise TypeError(f"expected an NGnet, got {type(net).__name__}")
     return net
-
-
-# ------------------------------------------------------------------------------ Fig. 1
-def _torus_images(centre, radius, world_size):
-    """Copies of a circle shifted by multiples of L that reach into the square [0, L]^2."""
-    for dx, dy in itertools.product((-world_size, 0.0, world_size), repeat=2):
-        cx, cy = centre[0] + dx, centre[1] + dy
-        if -radius < cx < world_size + radius and -radius < cy < world_size + radius:
-            yield (cx, cy), (dx, dy)
-
-
-def plot_chase_problem(positions=None, config: ChaseConfig | None = None, *,
-                       show_observation: bool = True) -> Figure:
-    """Fig. 1 of Tamakoshi & Ishii (2002) redrawn: the chase problem on a torus.
-
-    The square world of side ``L`` with joined edges (drawn as matching arrow marks on opposite
-    edges), the prey and its capture zone (a circle of radius ``capture_radius``), chasers A and
-    B and the circles of radius ``max_move`` within which each may move in one step.  A circle
-    that crosses an edge reappears on the opposite side.
-
-    Parameters
-    ----------
-    positions : array_like (3, 2), optional
-        Rows ``[prey, A, B]`` in ``[0, L)``; :data:`FIG1_POSITIONS` if omitted.
-    config : ChaseConfig, optional
-        Uses ``world_size``, ``capture_radius`` and ``max_move``; ``ChaseConfig()`` if omitted.
-    show_observation : bool
-        Draw chaser A's observation ``s = {s^p, s^c}``: the minimal-image vectors from A to the
-        prey and from A to B (computed by :func:`chasebook.chase.minimal_image`).
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        One axes, titled, with a legend.
-    """
-    config = ChaseConfig() if config is None else config
-    p = np.array(FIG1_POSITIONS if positions is None else positions, dtype=float)
-    if p.shape != (3, 2):
-        raise ValueError(f"positions must have shape (3, 2) with rows [prey, A, B], "
-                         f"got {p.shape}")
-    L = float(config.world_size)
-    fig, ax = plt.subplots(figsize=(6.2, 6.2))
-    ax.set_xlim(0, L)
-    ax.set_ylim(0, L)
-    ax.set_aspect("equal")
-    ax.set_xticks(np.arange(0, L + 1e-9, 1.0))
-    ax.set_yticks(np.arange(0, L + 1e-9, 1.0))
-    ax.grid(True, color="0.9", lw=0.6)
-    ax.set_axisbelow(True)
-
-    # the capture zone around the prey, and each chaser's move circle, with their torus copies
-    for centre, _ in _torus_images(p[PREY], config.capture_radius, L):
-        ax.add_patch(Circle(centre, config.capture_radius, facecolor="tab:red", alpha=0.12,
-                            edgecolor="tab:red", lw=1.2))
-    for row, name in ((CHASER_A, "A"), (CHASER_B, "B")):
-        for centre, _ in _torus_images(p[row], config.max_move, L):
-            ax.add_patch(Circle(centre, config.max_move, fill=False, ls="--", lw=1.3,
-                                edgecolor=_AGENT_COLOURS[name]))
-
-    if show_observation:
-        to_prey = minimal_image(p[PREY] - p[CHASER_A], L)
-        to_b = minimal_image(p[CHASER_B] - p[CHASER_A], L)
-        for vec, colour, style in ((to_prey, _AGENT_COLOURS["prey"], "-"),
-                                   (to_b, _AGENT_COLOURS["B"], ":")):
-            # an arrow that leaves the square re-enters from the opposite side
-            for dx, dy in itertools.product((-L, 0.0, L), repeat=2):
-                start = p[CHASER_A] + (dx, dy)
-                ax.add_patch(FancyArrowPatch(start, start + vec, arrowstyle="-|>",
-                                             mutation_scale=12, color=colour, lw=1.1,
-                                             ls=style, shrinkA=4, shrinkB=4))
-
-    ax.plot(*p[PREY], "o", color=_AGENT_COLOURS["prey"], ms=8, zorder=5)
-    ax.plot(*p[CHASER_A], "s", color=_AGENT_COLOURS["A"], ms=9, zorder=5)
-    ax.plot(*p[CHASER_B], "^", color=_AGENT_COLOURS["B"], ms=10, zorder=5)
-    for row, label in ((PREY, "prey"), (CHASER_A, "A"), (CHASER_B, "B")):
-        ax.annotate(label, p[row], xytext=(7, 7), textcoords="offset points", fontsize=11,
-                    color=_AGENT_COLOURS["prey" if row == PREY else label], zorder=6)
-
-    # joined edges: one arrowhead on the west and east edges, two on the south and north
-    kw = dict(color="0.35", ms=9, clip_on=False, zorder=6)
-    for x in (0.0, L):
-        ax.plot(x, L / 2, "^", **kw)
-    for y in (0.0, L):
-        ax.plot(L / 2 - 0.15, y, ">", **kw)
-        ax.plot(L / 2 + 0.15, y, ">", **kw)
-
-    handles = [
-        Line2D([], [], marker="o", ls="", color=_AGENT_COLOURS["prey"], label="prey"),
-        Line2D([], [], marker="s", ls="", color=_AGENT_COLOURS["A"], label="chaser A"),
-        Line2D([], [], marker="^", ls="", color=_AGENT_COLOURS["B"], label="chaser B"),
-        Patch(facecolor="tab:red", alpha=0.25, edgecolor="tab:red",
-              label=f"capture zone (radius {config.capture_radius:g})"),
-        Line2D([], [], ls="--", color="0.3",
-               label=f"move circle, |a| $\\leq$ {config.max_move:g}"),
-    ]
-    if show_observation:
-        handles += [Line2D([], [], color=_AGENT_COLOURS["prey"], label="A's $s^p$: A to prey"),
-                    Line2D([], [], color=_AGENT_COLOURS["B"], ls=":",
-                           label="A's $s^c$: A to B")]
-    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.07), ncol=3,
-              fontsize=8, frameon=False)
-    ax.set_title(f"The chase problem on a {L:g} x {L:g} torus (after Fig. 1)")
-    fig.tight_layout()
-    return fig
 
 
 # ------------------------------------------------------------------- units of an NGnet

@@ -1,4 +1,4 @@
-"""Tests of the compiled world step and Q-learning update (chasebook._numba_step) and of the
+"""Tests of the compiled world step and Q-learning update (chasebook._numba_world, chasebook._numba_update) and of the
 compiled loop of the batched engine.
 
 * The world step must be *bitwise* the reference :func:`chasebook.chase.step_positions` (every
@@ -20,19 +20,19 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from chasebook import _numba_step as nstep
+from chasebook import _numba_search as nsearch
+from chasebook import _numba_update as nupdate
+from chasebook import _numba_world as nworld
 from chasebook import engine
-from chasebook.argmax import Mesh
+from chasebook.backends import step_backend
 from chasebook.chase import (observations, step_positions, uniform_disc_from_uniforms,
                              wrap_position)
 from chasebook.config import ChaseConfig
 from chasebook.engine import train_batch
+from chasebook.mesh import Mesh
 from chasebook.ngnet import predict, sgd_step
-from chasebook.qlearning import (blended_target, init_q_networks, q_learning_step, step_backend,
-                                 td_target)
+from chasebook.qlearning import blended_target, init_q_networks, q_learning_step, td_target
 from chasebook.training import train
-
-pytestmark = pytest.mark.skipif(not nstep.available(), reason="numba is not installed")
 
 CONFIG = ChaseConfig()
 L = CONFIG.world_size
@@ -126,7 +126,7 @@ def test_compiled_step_is_bitwise_the_reference(name):
     config = CONFIGS[name]
     positions, actions, z, u = random_batch(3000, config, seed=len(name))
     want = step_positions(positions, actions, z, u, config)
-    got = nstep.step_positions(positions, actions, z, u, config)
+    got = nworld.step_positions(positions, actions, z, u, config)
     assert_outcomes_bitwise(got, want)
     # the set-up reaches every case and some captures
     assert set(np.unique(want.case)) == {0, 1, 2, 3}
@@ -138,25 +138,25 @@ def test_compiled_step_keeps_the_leading_shape():
     for lead in [(), (1,), (2, 3)]:
         n = int(np.prod(lead))
         args = [a[:n].reshape(lead + a.shape[1:]) for a in (positions, actions, z, u)]
-        assert_outcomes_bitwise(nstep.step_positions(*args, CONFIG),
+        assert_outcomes_bitwise(nworld.step_positions(*args, CONFIG),
                                 step_positions(*args, CONFIG))
 
 
 def test_compiled_step_on_non_contiguous_inputs():
     positions, actions, z, u = random_batch(40, CONFIG, seed=4)
     f = [np.asfortranarray(a) for a in (positions, actions, z, u)]
-    assert_outcomes_bitwise(nstep.step_positions(*f, CONFIG),
+    assert_outcomes_bitwise(nworld.step_positions(*f, CONFIG),
                             step_positions(positions, actions, z, u, CONFIG))
 
 
 def test_compiled_step_rejects_mismatched_shapes():
     positions, actions, z, u = random_batch(4, CONFIG)
     with pytest.raises(ValueError, match="shapes"):
-        nstep.step_positions(positions, actions[:3], z, u, CONFIG)
+        nworld.step_positions(positions, actions[:3], z, u, CONFIG)
     with pytest.raises(ValueError, match="shapes"):
-        nstep.step_positions(positions, actions, z, u[:, :5], CONFIG)
+        nworld.step_positions(positions, actions, z, u[:, :5], CONFIG)
     with pytest.raises(ValueError, match="shapes"):
-        nstep.step_positions(positions[..., :1], actions, z, u, CONFIG)
+        nworld.step_positions(positions[..., :1], actions, z, u, CONFIG)
 
 
 coordinate = st.floats(-2 * L, 3 * L, allow_nan=False)
@@ -168,7 +168,7 @@ coordinate = st.floats(-2 * L, 3 * L, allow_nan=False)
        arrays(np.float64, (8, 2), elements=st.floats(-5, 5)),
        arrays(np.float64, (8, 17), elements=st.floats(0.0, 1.0, exclude_max=True)))
 def test_compiled_step_bitwise_on_arbitrary_input(positions, actions, z, u):
-    assert_outcomes_bitwise(nstep.step_positions(positions, actions, z, u, CONFIG),
+    assert_outcomes_bitwise(nworld.step_positions(positions, actions, z, u, CONFIG),
                             step_positions(positions, actions, z, u, CONFIG))
 
 
@@ -184,7 +184,7 @@ def test_compiled_observations_are_bitwise_the_reference():
     for p in (positions, odd):
         with np.errstate(invalid="ignore"):
             want = observations(p, L).reshape(-1, 4) * CONFIG.input_scale
-        got = nstep.observations(p, CONFIG)
+        got = nworld.observations(p, CONFIG)
         assert np.array_equal(got, want, equal_nan=True)
         assert np.array_equal(np.signbit(got), np.signbit(want))
 
@@ -214,7 +214,7 @@ def test_compiled_update_agrees_with_the_reference(regime, flags):
         args = random_networks(rng, 9, **kwargs)
         q, target, floored, c, a, w = reference_update(*args, config)
         centres, alphas, weights = (v.copy() for v in args[5:])
-        q2, target2, floored2 = nstep.q_update(*args[:5], centres, alphas, weights, config)
+        q2, target2, floored2 = nupdate.q_update(*args[:5], centres, alphas, weights, config)
         np.testing.assert_array_equal(floored2, floored)
         assert floored2.dtype == floored.dtype
         for got, want in ((q2, q), (target2, target), (centres, c), (alphas, a),
@@ -232,10 +232,10 @@ def test_update_of_a_network_does_not_depend_on_the_stack():
     rng = np.random.default_rng(5)
     args = random_networks(rng, 12)
     stacked = [v.copy() for v in args[5:]]
-    out = nstep.q_update(*args[:5], *stacked, CONFIG)
+    out = nupdate.q_update(*args[:5], *stacked, CONFIG)
     for p in range(12):
         one = [v[p:p + 1].copy() for v in args[5:]]
-        q, target, floored = nstep.q_update(*(v[p:p + 1] for v in args[:5]), *one, CONFIG)
+        q, target, floored = nupdate.q_update(*(v[p:p + 1] for v in args[:5]), *one, CONFIG)
         assert q[0] == out[0][p] and target[0] == out[1][p] and floored[0] == out[2][p]
         for a, b in zip(one, stacked):
             assert np.array_equal(a[0], b[p])
@@ -253,10 +253,10 @@ def test_engine_update_kernel_equals_q_update_bitwise():
     mine = [v.copy() for v in (centres, alphas, weights)]
     td = np.full(b, 0.25)
     hits = np.zeros(b, dtype=np.int64)
-    nstep.engine_update(np.ascontiguousarray(x[:, :4]), np.ascontiguousarray(x[:, 4:]), reward,
-                        next_value, final, eta, *mine, nstep.params(CONFIG), td, hits)
+    nupdate.engine_update(np.ascontiguousarray(x[:, :4]), np.ascontiguousarray(x[:, 4:]), reward,
+                        next_value, final, eta, *mine, nupdate.params(CONFIG), td, hits)
     ref = [v.copy() for v in (centres, alphas, weights)]
-    q, target, floored = nstep.q_update(x, np.repeat(reward, 2), next_value, np.repeat(final, 2),
+    q, target, floored = nupdate.q_update(x, np.repeat(reward, 2), next_value, np.repeat(final, 2),
                                         np.repeat(eta, 2), *ref, CONFIG)
     for a, b_ in zip(mine, ref):
         assert np.array_equal(a, b_)
@@ -269,26 +269,26 @@ def test_q_learning_step_backends_agree_and_update_in_place():
     config = CONFIG.replace(n_units=20)
     mesh = Mesh.from_config(config)
     rng = np.random.default_rng(8)
-    c, a, w = init_q_networks(config, rng, 6)
-    w[:] = rng.normal(size=w.shape)
+    centres, alphas, weights = init_q_networks(config, rng, 6)
+    weights[:] = rng.normal(size=weights.shape)
     obs, next_obs = rng.uniform(-3.5, 3.5, (2, 6, 4))
     actions = uniform_disc_from_uniforms(rng.random(6), rng.random(6), 1.0)
     rewards = np.full(6, -0.2)
     term = np.array([0, 1, 0, 0, 1, 0], dtype=bool)
     out = {}
     for backend in ("numpy", "numba"):
-        params = [v.copy() for v in (c, a, w)]
+        params = [v.copy() for v in (centres, alphas, weights)]
         res = q_learning_step(obs, actions, rewards, next_obs, term, 0.3, *params, config,
                               mesh, backend=backend)
         out[backend] = res, params
     (r_np, p_np), (r_nb, p_nb) = out["numpy"], out["numba"]
     for key in ("q", "target", "next_value"):
-        assert_close(r_nb[key], r_np[key])
-    np.testing.assert_array_equal(r_nb["floored"], r_np["floored"])
+        assert_close(getattr(r_nb, key), getattr(r_np, key))
+    np.testing.assert_array_equal(r_nb.floored, r_np.floored)
     for got, want in zip(p_nb, p_np):
         assert_close(got, want)
     # non-contiguous parameter views are updated in place, with the same numbers
-    big = [np.concatenate([v, v], axis=-1) for v in (c, a, w)]
+    big = [np.concatenate([v, v], axis=-1) for v in (centres, alphas, weights)]
     views = [v[..., : v.shape[-1] // 2] for v in big]
     assert not views[0].flags.c_contiguous
     q_learning_step(obs, actions, rewards, next_obs, term, 0.3, *views, config, mesh,
@@ -296,8 +296,16 @@ def test_q_learning_step_backends_agree_and_update_in_place():
     for got, want in zip(views, p_nb):
         assert np.array_equal(got, want)
     with pytest.raises(ValueError, match="backend"):
-        q_learning_step(obs, actions, rewards, next_obs, term, 0.3, c, a, w, config, mesh,
-                        backend="fortran")
+        q_learning_step(obs, actions, rewards, next_obs, term, 0.3, centres, alphas, weights,
+                        config, mesh, backend="fortran")
+    # a stack that does not fit is an error under either backend, never a silent fallback
+    for backend in ("numpy", "numba"):
+        with pytest.raises(ValueError, match="alphas"):
+            q_learning_step(obs, actions, rewards, next_obs, term, 0.3, centres, alphas[:, :3],
+                            weights, config, mesh, backend=backend)
+        with pytest.raises(TypeError, match="float64"):
+            q_learning_step(obs, actions, rewards, next_obs, term, 0.3, centres,
+                            alphas.astype(np.float32), weights, config, mesh, backend=backend)
 
 
 # ------------------------------------------------------------------------------ backends
@@ -397,8 +405,24 @@ def test_reset_is_initial_positions_and_observations_bitwise():
     pos = np.full((b, 3, 2), np.nan)
     state = np.full((2 * b, 4), np.nan)
     rows = np.arange(0, b, 2)
-    nstep.reset_trials(rows, raw, nstep.params(config), pos, state)
+    nworld.reset_trials(rows, raw, nworld.params(config), pos, state)
     assert np.array_equal(pos[rows], want[rows])
     assert np.isnan(pos[1::2]).all()
     want_state = observations(want[rows], config.world_size) * config.input_scale
     assert np.array_equal(state.reshape(b, 2, 4)[rows], want_state)
+
+
+# ----------------------------------------------------------------- the deliberate copies
+@pytest.mark.parametrize("n", list(range(0, 300)) + [511, 512, 513, 1000, 1024, 1031, 2049,
+                                                     4096 + 17, 20000])
+def test_pairwise_sum_copies_agree_with_each_other_and_with_np_sum(n):
+    """The two kernel modules each hold a copy of NumPy's pairwise sum (numba's cache does not
+    follow calls into another module); both must be bitwise ``np.sum`` of a contiguous row,
+    below and beyond NumPy's block of 128 terms."""
+    rng = np.random.default_rng(n)
+    a = rng.standard_normal(n + 7) * np.exp(rng.uniform(-20, 20, n + 7))
+    for lo in (0, 7):
+        want = np.sum(a[lo:lo + n])
+        got_search = nsearch.pairwise_sum(a, lo, n)
+        got_update = nupdate.pairwise_sum(a, lo, n)
+        assert got_search == got_update == want, (n, lo, got_search, got_update, want)

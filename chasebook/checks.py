@@ -5,11 +5,13 @@ Every check raises ``ValueError`` naming the argument and the value it got.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
-__all__ = ["is_real", "is_int", "check_int", "check_seed", "progress_bar"]
+__all__ = ["is_real", "is_int", "check_int", "check_seed", "check_finite", "check_unit",
+           "check_choice", "progress_bar"]
 
 
 def is_real(value: Any) -> bool:
@@ -47,3 +49,24 @@ def progress_bar(total: int, enabled: bool, desc: str):
     from tqdm.auto import tqdm
 
     return tqdm(total=total, desc=desc, leave=False)
+
+
+def check_finite(name: str, value: Any) -> float:
+    """``value`` as a float if it is a finite real number."""
+    if not is_real(value) or not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def check_unit(name: str, value: Any) -> float:
+    """``value`` as a float if it is a real number in [0, 1]."""
+    if not is_real(value) or not 0.0 <= value <= 1.0:
+        raise ValueError(f"{name} must lie in [0, 1], got {value!r}")
+    return float(value)
+
+
+def check_choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
+    """``value`` if it is one of ``choices``."""
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {choices}, got {value!r}")
+    return value

@@ -5,7 +5,8 @@ Tamakoshi & Ishii (2002) extend a *discrete* multiagent chase, the hunter-prey g
 learn in a few seconds:
 
 * :class:`GridPursuit` -- two hunters and one prey on an ``size x size`` torus of cells, with the
-  moves {stay, N, S, E, W} and a Gymnasium-like ``reset(seed)`` / ``step(actions)`` API;
+  moves {stay, N, S, E, W} and a Gymnasium-like ``reset(seed, options)`` / ``step(actions)``
+  API (from :mod:`chasebook.grid_pursuit`);
 * :func:`q_update` -- eq. (1) of Tamakoshi & Ishii (2002) for one table entry, a pure function;
 * :class:`TabularQ` -- an independent epsilon-greedy tabular Q-learner for one hunter;
 * :func:`train_tabular` -- the training loop, returning a :class:`TabularResult`;
@@ -14,32 +15,8 @@ learn in a few seconds:
   chase of the paper at a given resolution, the reason the paper turns to a function
   approximator (§2.2: "the number of possible state-action pairs is infinite").
 
-The rules of the grid task (each one a field of :class:`TabularConfig`)
----------------------------------------------------------------------
-* **Agents and moves.**  Hunter A (index 0), hunter B (index 1) and the prey (index 2) occupy
-  three distinct cells.  Every agent moves by one of ``ACTIONS`` = stay, N, S, E, W; the edges
-  wrap around (a torus, like the paper's "conjunctive edges").  A move into a cell occupied by
-  another agent is blocked and the mover stays, so no two agents ever share a cell.
-* **Order.**  As in §3.1 of the paper: first the prey moves, then hunter A, then hunter B
-  (B sees A's new cell).  The capture test and the rewards follow the whole round.
-* **Prey.**  ``prey="random"``: the prey picks one of the five moves uniformly (a blocked move
-  leaves it in place).  ``prey="evasive"`` is the grid version of the paper's prey, which
-  "avoids approaching the chasers": it picks uniformly among the unblocked moves that bring it
-  closer to neither hunter (torus Manhattan distance); staying always qualifies.
-* **Capture.**  ``capture="opposite"`` (default) is the grid version of the paper's case 1
-  (§3.2): both hunters are in the prey's 4-neighbourhood (the grid's "unit circle") *on
-  opposite sides*, so the prey lies on the segment between them -- the angle at A between
-  A->prey and A->B is 0 < pi/6 and D_pA = 1 < D_AB = 2.  The paper then captures with
-  probability exp{-(D_pA + D_pB)}; on the grid capture is certain.  ``capture="adjacent"``
-  only asks for both hunters in the 4-neighbourhood, in any two cells.
-* **Observation.**  Each hunter sees, like the paper's s = {s^p, s^c}, the minimal-image offsets
-  of the prey and of the other hunter from itself: four integers.  :func:`state_index` numbers
-  the ``size**4`` possible observations.
-* **Reward.**  Both hunters receive ``step_reward`` = -0.1 for each round without a capture and
-  ``capture_reward`` = +1 for the capturing round, which ends the episode (``terminated``).  The
-  paper's graded rewards (-0.2 / -0.1 / 0) shape the continuous task; the grid needs none.
-* **Step cap.**  An episode is cut after ``max_steps`` rounds (``truncated``).  This is a time
-  limit, not a state of the task, so a truncated step still bootstraps from max Q(s', a').
+The grid itself (:class:`GridPursuit`, its rules and :func:`state_index`) lives in
+:mod:`chasebook.grid_pursuit`; its names are re-exported here, beside the learner.
 
 References
 ----------
@@ -58,9 +35,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
+
+from chasebook.checks import (check_choice, check_finite, check_int, check_seed, check_unit,
+                              is_real, progress_bar)
+from chasebook.grid_pursuit import (ACTIONS, CAPTURE_RULES, MOVES, PREY_RULES, GridPursuit,
+                                    state_index)
 
 __all__ = [
     "ACTIONS",
@@ -78,57 +60,6 @@ __all__ = [
     "ContinuousTableSize",
     "continuous_table_size",
 ]
-
-ACTIONS: tuple[str, ...] = ("stay", "N", "S", "E", "W")
-"""names of the five grid moves, in the order of the action index"""
-
-MOVES: np.ndarray = np.array([[0, 0], [0, 1], [0, -1], [1, 0], [-1, 0]], dtype=int)
-"""cell displacement (dx, dy) of each action; x grows to the east, y to the north"""
-MOVES.setflags(write=False)
-
-_MOVES = tuple((int(dx), int(dy)) for dx, dy in MOVES)
-_CAPTURE_RULES = ("opposite", "adjacent")
-_PREY_RULES = ("random", "evasive")
-_HUNTER_A, _HUNTER_B, _PREY = 0, 1, 2
-
-
-# ------------------------------------------------------------------------------ validation
-def _is_real(value: Any) -> bool:
-    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
-
-
-def _is_int(value: Any) -> bool:
-    return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
-
-
-def _check_int(name: str, value: Any, minimum: int) -> int:
-    if not _is_int(value) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
-def _check_unit(name: str, value: Any) -> float:
-    if not _is_real(value) or not 0.0 <= value <= 1.0:
-        raise ValueError(f"{name} must lie in [0, 1], got {value!r}")
-    return float(value)
-
-
-def _check_finite(name: str, value: Any) -> float:
-    if not _is_real(value) or not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    return float(value)
-
-
-def _check_choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
-    if value not in choices:
-        raise ValueError(f"{name} must be one of {choices}, got {value!r}")
-    return value
-
-
-def _check_seed(name: str, value: Any) -> None:
-    if value is not None and (not _is_int(value) or value < 0):
-        raise ValueError(f"{name} must be None or a non-negative integer, got {value!r}")
-
 
 # ------------------------------------------------------------------------------ configuration
 @dataclass(frozen=True)
@@ -174,15 +105,15 @@ class TabularConfig:
     untried moves look better than tried ones and greedy hunters explore"""
 
     def __post_init__(self) -> None:
-        _check_int("TabularConfig.size", self.size, 3)
-        _check_choice("TabularConfig.capture", self.capture, _CAPTURE_RULES)
-        _check_choice("TabularConfig.prey", self.prey, _PREY_RULES)
-        _check_int("TabularConfig.max_steps", self.max_steps, 1)
+        check_int("TabularConfig.size", self.size, 3)
+        check_choice("TabularConfig.capture", self.capture, CAPTURE_RULES)
+        check_choice("TabularConfig.prey", self.prey, PREY_RULES)
+        check_int("TabularConfig.max_steps", self.max_steps, 1)
         for name in ("step_reward", "capture_reward", "initial_q"):
-            _check_finite(f"TabularConfig.{name}", getattr(self, name))
+            check_finite(f"TabularConfig.{name}", getattr(self, name))
         for name in ("eta", "beta", "epsilon"):
-            _check_unit(f"TabularConfig.{name}", getattr(self, name))
-        if not _is_real(self.eta_decay) or not 0.0 < self.eta_decay <= 1.0:
+            check_unit(f"TabularConfig.{name}", getattr(self, name))
+        if not is_real(self.eta_decay) or not 0.0 < self.eta_decay <= 1.0:
             raise ValueError(f"TabularConfig.eta_decay must lie in (0, 1], got {self.eta_decay!r}")
 
     @property
@@ -212,257 +143,6 @@ def _config(config: TabularConfig | None) -> TabularConfig:
     if not isinstance(config, TabularConfig):
         raise ValueError(f"config must be a TabularConfig or None, got {type(config).__name__}")
     return config
-
-
-# ------------------------------------------------------------------------------ environment
-def state_index(observation: Sequence[int], size: int) -> int:
-    """Number one hunter's observation: an integer in ``range(size**4)``.
-
-    Parameters
-    ----------
-    observation : sequence of 4 int
-        ``(prey dx, prey dy, other dx, other dy)``, offsets from the hunter (any image on the
-        torus: they are taken modulo ``size``).
-    size : int
-        Side of the torus.
-
-    Returns
-    -------
-    int
-        ``((dpx * n + dpy) * n + dox) * n + doy`` with every offset reduced modulo ``n``.
-    """
-    size = _check_int("size", size, 1)
-    if len(observation) != 4:
-        raise ValueError(f"observation must have 4 entries, got {len(observation)}")
-    index = 0
-    for offset in observation:
-        index = index * size + int(offset) % size
-    return index
-
-
-class GridPursuit:
-    """Two hunters chase one prey on a discrete torus (the setting of Tan, 1993).
-
-    The rules are listed in the module docstring.  The API follows Gymnasium's for a parallel
-    multiagent environment: :meth:`reset` returns ``(observations, info)`` and :meth:`step`
-    takes one action per hunter and returns ``(observations, rewards, terminated, truncated,
-    info)``.  All randomness comes from a ``numpy.random.Generator`` made by
-    ``np.random.default_rng(seed)`` at ``reset(seed=...)``; later ``reset()`` calls continue its
-    stream, so a seeded sequence of episodes is reproducible.
-
-    Parameters
-    ----------
-    size : int, default 5
-        Side of the torus (at least 3, so that opposite neighbours of a cell differ).
-    capture : {'opposite', 'adjacent'}
-        Capture rule (see :class:`TabularConfig`).
-    prey : {'random', 'evasive'}
-        Prey rule (see :class:`TabularConfig`).
-    max_steps : int, default 500
-        Rounds after which an episode is truncated.
-    step_reward, capture_reward : float
-        Reward to both hunters per round without / with a capture.
-
-    Attributes
-    ----------
-    positions : ndarray of int, shape (3, 2)
-        Cells ``(x, y)`` of hunter A, hunter B and the prey (a copy).
-    n_states : int
-        Number of distinct observations of one hunter, ``size**4``.
-
-    References
-    ----------
-    Tamakoshi & Ishii (2002), §3.1-3.2 (the continuous task this grid discretises); Tan (1993).
-    """
-
-    n_agents: int = 2
-    n_actions: int = len(ACTIONS)
-
-    def __init__(self, size: int = 5, *, capture: str = "opposite", prey: str = "random",
-                 max_steps: int = 500, step_reward: float = -0.1,
-                 capture_reward: float = 1.0) -> None:
-        self.size = _check_int("size", size, 3)
-        self.capture = _check_choice("capture", capture, _CAPTURE_RULES)
-        self.prey = _check_choice("prey", prey, _PREY_RULES)
-        self.max_steps = _check_int("max_steps", max_steps, 1)
-        self.step_reward = _check_finite("step_reward", step_reward)
-        self.capture_reward = _check_finite("capture_reward", capture_reward)
-        self.n_states = self.size ** 4
-        self._rng: np.random.Generator | None = None
-        self._pos: list[list[int]] = []
-        self._t = 0
-        self._done = True
-
-    # -------------------------------------------------------------------------- public API
-    def reset(self, seed: int | None = None) -> tuple[np.ndarray, dict[str, Any]]:
-        """Start an episode: three distinct random cells, not already a capture.
-
-        Parameters
-        ----------
-        seed : int or None
-            Re-seed the generator with ``np.random.default_rng(seed)``.  ``None`` continues the
-            current stream (a fresh, unseeded one on the very first call).
-
-        Returns
-        -------
-        observations : ndarray of int, shape (2, 4)
-            Row ``i``: hunter ``i``'s ``(prey dx, prey dy, other dx, other dy)``.
-        info : dict
-            ``positions`` (3, 2) and ``t`` (0).
-        """
-        _check_seed("seed", seed)
-        if seed is not None or self._rng is None:
-            self._rng = np.random.default_rng(seed)
-        n = self.size
-        while True:
-            cells = self._rng.choice(n * n, size=3, replace=False)
-            self._pos = [[int(c) // n, int(c) % n] for c in cells]
-            if not self._captured():
-                break
-        self._t = 0
-        self._done = False
-        return self._observations(), self._info()
-
-    def step(self, actions: Sequence[int]) -> tuple[np.ndarray, np.ndarray, bool, bool,
-                                                    dict[str, Any]]:
-        """Play one round: the prey moves, then hunter A, then hunter B.
-
-        Parameters
-        ----------
-        actions : sequence of 2 int
-            Action index (into ``ACTIONS``) of hunter A and of hunter B.
-
-        Returns
-        -------
-        observations : ndarray of int, shape (2, 4)
-        rewards : ndarray of float, shape (2,)
-            The same reward for both hunters.
-        terminated : bool
-            The prey was captured this round.
-        truncated : bool
-            The round was the ``max_steps``-th without a capture.
-        info : dict
-            ``positions`` (3, 2), ``t`` (rounds played) and ``captured``.
-        """
-        if len(actions) != 2:
-            raise ValueError(f"actions must hold one action per hunter (2), got {len(actions)}")
-        for a in actions:
-            if not _is_int(a) or not 0 <= a < self.n_actions:
-                raise ValueError(f"actions must be integers in range({self.n_actions}), "
-                                 f"got {list(actions)!r}")
-        reward, terminated, truncated = self.play_round(int(actions[0]), int(actions[1]))
-        info = self._info()
-        info["captured"] = terminated
-        return self._observations(), np.array([reward, reward]), terminated, truncated, info
-
-    def play_round(self, action_a: int, action_b: int) -> tuple[float, bool, bool]:
-        """The dynamics of :meth:`step` without building observation arrays.
-
-        The training loop uses this fast path and reads the states with
-        :meth:`state_indices`; :meth:`step` calls it too, so both follow the same rules.
-
-        Parameters
-        ----------
-        action_a, action_b : int
-            Action indices of hunter A and hunter B, in ``range(5)``.
-
-        Returns
-        -------
-        reward : float
-            The reward of both hunters.
-        terminated, truncated : bool
-            As in :meth:`step`.
-        """
-        if self._done:
-            raise RuntimeError("the episode is over (or never started): call reset() first")
-        if not (0 <= action_a < self.n_actions and 0 <= action_b < self.n_actions):
-            raise ValueError(f"actions must be in range({self.n_actions}), "
-                             f"got {action_a!r}, {action_b!r}")
-        self._move_prey()
-        self._move(_HUNTER_A, _MOVES[action_a])
-        self._move(_HUNTER_B, _MOVES[action_b])
-        self._t += 1
-        terminated = self._captured()
-        truncated = not terminated and self._t >= self.max_steps
-        self._done = terminated or truncated
-        reward = self.capture_reward if terminated else self.step_reward
-        return reward, terminated, truncated
-
-    @property
-    def positions(self) -> np.ndarray:
-        return np.array(self._pos, dtype=int)
-
-    def state_indices(self) -> tuple[int, int]:
-        """:func:`state_index` of both hunters' current observations."""
-        (ax, ay), (bx, by), (px, py) = self._pos
-        return (self._index(px - ax, py - ay, bx - ax, by - ay),
-                self._index(px - bx, py - by, ax - bx, ay - by))
-
-    # -------------------------------------------------------------------------- internals
-    def _index(self, dpx: int, dpy: int, dox: int, doy: int) -> int:
-        n = self.size
-        return (((dpx % n) * n + dpy % n) * n + dox % n) * n + doy % n
-
-    def _offset(self, d: int) -> int:
-        """Minimal image of a coordinate difference, in (-n/2, n/2]."""
-        n = self.size
-        d %= n
-        return d - n if d > n // 2 else d
-
-    def _observations(self) -> np.ndarray:
-        (ax, ay), (bx, by), (px, py) = self._pos
-        o = self._offset
-        return np.array([[o(px - ax), o(py - ay), o(bx - ax), o(by - ay)],
-                         [o(px - bx), o(py - by), o(ax - bx), o(ay - by)]], dtype=int)
-
-    def _info(self) -> dict[str, Any]:
-        return {"positions": self.positions, "t": self._t}
-
-    def _target(self, agent: int, move: tuple[int, int]) -> list[int]:
-        n = self.size
-        x, y = self._pos[agent]
-        return [(x + move[0]) % n, (y + move[1]) % n]
-
-    def _move(self, agent: int, move: tuple[int, int]) -> None:
-        n = self.size
-        x, y = self._pos[agent]
-        target = [(x + move[0]) % n, (y + move[1]) % n]
-        if target not in self._pos:  # blocked by another agent (or a stay)
-            self._pos[agent] = target
-
-    def _distance(self, a: list[int], b: list[int]) -> int:
-        n = self.size
-        dx, dy = abs(a[0] - b[0]) % n, abs(a[1] - b[1]) % n
-        return min(dx, n - dx) + min(dy, n - dy)
-
-    def _move_prey(self) -> None:
-        if self.prey == "random":
-            self._move(_PREY, _MOVES[int(self._rng.random() * self.n_actions)])
-            return
-        hunters = self._pos[:2]
-        before = [self._distance(self._pos[_PREY], h) for h in hunters]
-        allowed = []
-        for move in _MOVES:
-            target = self._target(_PREY, move)
-            if move != (0, 0) and target in self._pos:
-                continue
-            if all(self._distance(target, h) >= d for h, d in zip(hunters, before)):
-                allowed.append(move)
-        self._move(_PREY, allowed[int(self._rng.random() * len(allowed))])
-
-    def _captured(self) -> bool:
-        n = self.size
-        px, py = self._pos[_PREY]
-        offsets = []
-        for hx, hy in self._pos[:2]:
-            d = ((hx - px) % n, (hy - py) % n)
-            if d not in ((1, 0), (n - 1, 0), (0, 1), (0, n - 1)):
-                return False
-            offsets.append(d)
-        if self.capture == "adjacent":
-            return True
-        (ax, ay), (bx, by) = offsets
-        return (ax + bx) % n == 0 and (ay + by) % n == 0
 
 
 # ------------------------------------------------------------------------------ eq. (1)
@@ -546,12 +226,12 @@ class TabularQ:
     def __init__(self, n_states: int, n_actions: int = len(ACTIONS), *, epsilon: float = 0.1,
                  initial_q: float = 0.0,
                  rng: np.random.Generator | int | None = None) -> None:
-        n_states = _check_int("n_states", n_states, 1)
-        n_actions = _check_int("n_actions", n_actions, 1)
-        self.epsilon = _check_unit("epsilon", epsilon)
-        initial_q = _check_finite("initial_q", initial_q)
+        n_states = check_int("n_states", n_states, 1)
+        n_actions = check_int("n_actions", n_actions, 1)
+        self.epsilon = check_unit("epsilon", epsilon)
+        initial_q = check_finite("initial_q", initial_q)
         if rng is not None and not isinstance(rng, np.random.Generator):
-            _check_seed("rng", rng)
+            check_seed(rng, "rng", allow_none=True)
         self.rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
         self.table = np.full((n_states, n_actions), initial_q, dtype=float)
         self.visits = np.zeros((n_states, n_actions), dtype=np.int64)
@@ -621,7 +301,7 @@ class TabularResult:
 
     def head_tail_means(self, fraction: float = 0.1) -> tuple[float, float]:
         """Mean steps of the first and of the last ``fraction`` of the episodes."""
-        if not _is_real(fraction) or not 0.0 < fraction <= 1.0:
+        if not is_real(fraction) or not 0.0 < fraction <= 1.0:
             raise ValueError(f"fraction must lie in (0, 1], got {fraction!r}")
         k = max(1, int(round(fraction * self.n_episodes)))
         return float(self.steps[:k].mean()), float(self.steps[-k:].mean())
@@ -629,16 +309,6 @@ class TabularResult:
 
 def _rngs(seed: int, n: int) -> list[np.random.Generator]:
     return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(n)]
-
-
-def _progress(iterable, enabled: bool, desc: str):
-    if not enabled:
-        return iterable
-    try:
-        from tqdm.auto import tqdm
-    except ImportError:  # the bar is a convenience; the optional extra 'progress' provides it
-        return iterable
-    return tqdm(iterable, desc=desc)
 
 
 def train_tabular(config: TabularConfig | None = None, *, seed: int = 0,
@@ -660,7 +330,7 @@ def train_tabular(config: TabularConfig | None = None, *, seed: int = 0,
     n_episodes : int, default 3000
         Training episodes.
     progress : bool, default False
-        Show a ``tqdm`` progress bar (if tqdm is installed).
+        Show a ``tqdm`` progress bar (the ``progress`` extra).
 
     Returns
     -------
@@ -671,10 +341,8 @@ def train_tabular(config: TabularConfig | None = None, *, seed: int = 0,
     Eq. (1) of Tamakoshi & Ishii (2002); Watkins & Dayan (1992); Tan (1993).
     """
     config = _config(config)
-    _check_seed("seed", seed)
-    if seed is None:
-        raise ValueError("seed must be a non-negative integer, got None")
-    n_episodes = _check_int("n_episodes", n_episodes, 1)
+    check_seed(seed)
+    n_episodes = check_int("n_episodes", n_episodes, 1)
     if not isinstance(progress, bool):
         raise ValueError(f"progress must be True or False, got {progress!r}")
 
@@ -682,12 +350,13 @@ def train_tabular(config: TabularConfig | None = None, *, seed: int = 0,
     env_rng, rng_a, rng_b = _rngs(seed, 3)
     hunters = [TabularQ(env.n_states, env.n_actions, epsilon=config.epsilon,
                         initial_q=config.initial_q, rng=r) for r in (rng_a, rng_b)]
-    env._rng = env_rng  # the env draws from its own spawned stream
+    env.np_random = env_rng  # the env draws from its own spawned stream
     steps = np.zeros(n_episodes, dtype=np.int64)
     captured = np.zeros(n_episodes, dtype=bool)
     beta = config.beta
 
-    for episode in _progress(range(n_episodes), progress, "tabular Q"):
+    bar = progress_bar(n_episodes, progress, "tabular Q")
+    for episode in range(n_episodes):
         eta = config.learning_rate(episode)
         env.reset()
         states = env.state_indices()
@@ -704,6 +373,10 @@ def train_tabular(config: TabularConfig | None = None, *, seed: int = 0,
                 break
         steps[episode] = rounds
         captured[episode] = terminated
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
 
     return TabularResult(steps=steps, captured=captured,
                          tables=np.stack([h.table for h in hunters]),
@@ -757,14 +430,12 @@ def evaluate_policy(tables: np.ndarray | None, config: TabularConfig | None = No
     """
     config = _config(config)
     tables = _check_tables(tables, config)
-    _check_seed("seed", seed)
-    if seed is None:
-        raise ValueError("seed must be a non-negative integer, got None")
-    n_episodes = _check_int("n_episodes", n_episodes, 1)
-    epsilon = 1.0 if tables is None else _check_unit("epsilon", epsilon)
+    check_seed(seed)
+    n_episodes = check_int("n_episodes", n_episodes, 1)
+    epsilon = 1.0 if tables is None else check_unit("epsilon", epsilon)
     env = config.make_env()
     env_rng, rng_a, rng_b = _rngs(seed, 3)
-    env._rng = env_rng
+    env.np_random = env_rng
     hunters = _hunters_for(tables, config, epsilon, [rng_a, rng_b])
     steps = np.zeros(n_episodes, dtype=np.int64)
     for episode in range(n_episodes):
@@ -813,13 +484,11 @@ def greedy_episode(tables: np.ndarray | None, config: TabularConfig | None = Non
     """
     config = _config(config)
     tables = _check_tables(tables, config)
-    _check_seed("seed", seed)
-    if seed is None:
-        raise ValueError("seed must be a non-negative integer, got None")
-    epsilon = 1.0 if tables is None else _check_unit("epsilon", epsilon)
+    check_seed(seed)
+    epsilon = 1.0 if tables is None else check_unit("epsilon", epsilon)
     env = config.make_env()
     env_rng, rng_a, rng_b = _rngs(seed, 3)
-    env._rng = env_rng
+    env.np_random = env_rng
     hunters = _hunters_for(tables, config, epsilon, [rng_a, rng_b])
     _, info = env.reset()
     positions, actions = [info["positions"]], []
@@ -909,17 +578,17 @@ def continuous_table_size(cell_size: float, *, world_size: float = 7.0,
     -------
     ContinuousTableSize
     """
-    if not _is_real(world_size) or not world_size > 0 or not math.isfinite(world_size):
+    if not is_real(world_size) or not world_size > 0 or not math.isfinite(world_size):
         raise ValueError(f"world_size must be a positive number, got {world_size!r}")
-    if not _is_real(max_move) or not max_move > 0 or not math.isfinite(max_move):
+    if not is_real(max_move) or not max_move > 0 or not math.isfinite(max_move):
         raise ValueError(f"max_move must be a positive number, got {max_move!r}")
-    if not _is_real(cell_size) or not 0 < cell_size <= world_size:
+    if not is_real(cell_size) or not 0 < cell_size <= world_size:
         raise ValueError(f"cell_size must lie in (0, world_size={world_size}], "
                          f"got {cell_size!r}")
     if max_move / cell_size > 1e6:
         raise ValueError(f"cell_size={cell_size!r} is too fine to count the action lattice "
                          f"(more than 1e6 points per axis)")
-    state_dims = _check_int("state_dims", state_dims, 1)
+    state_dims = check_int("state_dims", state_dims, 1)
     h = float(cell_size)
     bins = math.ceil(world_size / h - 1e-9)
     n_states = bins ** state_dims

@@ -28,10 +28,9 @@ from chasebook.tabular import (
 STAY, N, S, E, W = range(5)
 
 
-def _placed(env: GridPursuit, hunter_a, hunter_b, prey) -> GridPursuit:
-    """Put the three agents on given cells (after a reset, so the episode is running)."""
-    env.reset(seed=0)
-    env._pos = [list(hunter_a), list(hunter_b), list(prey)]
+def _placed(env: GridPursuit, hunter_a, hunter_b, prey, seed=0) -> GridPursuit:
+    """Start an episode with the three agents on given cells."""
+    env.reset(seed=seed, options={"positions": [hunter_a, hunter_b, prey]})
     return env
 
 
@@ -103,12 +102,12 @@ def test_reset_is_seeded_distinct_and_not_a_capture():
         np.testing.assert_array_equal(info["positions"], info2["positions"])
         np.testing.assert_array_equal(obs, obs2)
         assert len({tuple(p) for p in info["positions"]}) == 3
-        assert not env._captured()
+        assert not env.captured
 
 
 def test_step_api_and_observations_are_minimal_image_offsets():
-    env = _placed(GridPursuit(5), (0, 0), (4, 4), (1, 3))
-    obs = env._observations()
+    env = GridPursuit(5)
+    obs, _ = env.reset(options={"positions": [(0, 0), (4, 4), (1, 3)]})
     # A at (0,0): prey at (+1, -2), B at (-1, -1); B at (4,4): prey at (+2, -1), A at (+1, +1)
     np.testing.assert_array_equal(obs, [[1, -2, -1, -1], [2, -1, 1, 1]])
     assert env.state_indices() == (state_index(obs[0], 5), state_index(obs[1], 5))
@@ -128,14 +127,23 @@ def test_state_index_numbers_every_observation_once():
 def test_moves_wrap_around_and_are_blocked_by_occupied_cells():
     assert ACTIONS == ("stay", "N", "S", "E", "W")
     np.testing.assert_array_equal(MOVES[N], [0, 1])
+    # the prey moves first, but from (0, 2) it cannot reach A's targets (0, 4) and (0, 0) of the
+    # two wrapping moves below in one move, nor B's cell
     env = _placed(GridPursuit(5), (4, 4), (2, 2), (0, 2))
-    env._move(0, tuple(MOVES[E]))
-    assert env._pos[0] == [0, 4]  # wrapped east
-    env._move(0, tuple(MOVES[N]))
-    assert env._pos[0] == [0, 0]  # wrapped north
-    env._pos = [[0, 1], [2, 2], [0, 2]]
-    env._move(0, tuple(MOVES[N]))  # the prey's cell: blocked
-    assert env._pos[0] == [0, 1]
+    _, _, _, _, info = env.step([E, STAY])
+    assert info["positions"][0].tolist() == [0, 4]  # wrapped east
+    env = _placed(GridPursuit(5), (0, 4), (2, 2), (0, 2))
+    _, _, _, _, info = env.step([N, STAY])
+    assert info["positions"][0].tolist() == [0, 0]  # wrapped north
+    # A's move north is into the prey's cell: blocked where the prey stayed there, else free
+    outcomes = set()
+    for seed in range(60):
+        env = _placed(GridPursuit(5), (0, 1), (2, 2), (0, 2), seed=seed)
+        _, _, _, _, info = env.step([N, STAY])
+        prey_stayed = info["positions"][2].tolist() == [0, 2]
+        assert info["positions"][0].tolist() == ([0, 1] if prey_stayed else [0, 2])
+        outcomes.add(prey_stayed)
+    assert outcomes == {True, False}
 
 
 @pytest.mark.parametrize("hunter_a, hunter_b, opposite, adjacent", [
@@ -148,18 +156,17 @@ def test_moves_wrap_around_and_are_blocked_by_occupied_cells():
 ])
 def test_capture_rules_on_hand_built_positions(hunter_a, hunter_b, opposite, adjacent):
     prey = (0, 0) if hunter_a == (4, 0) else (2, 2)
-    assert _placed(GridPursuit(5, capture="opposite"), hunter_a, hunter_b, prey)._captured() \
+    assert _placed(GridPursuit(5, capture="opposite"), hunter_a, hunter_b, prey).captured \
         is opposite
-    assert _placed(GridPursuit(5, capture="adjacent"), hunter_a, hunter_b, prey)._captured() \
+    assert _placed(GridPursuit(5, capture="adjacent"), hunter_a, hunter_b, prey).captured \
         is adjacent
 
 
 def test_rewards_terminal_and_truncation():
     cfg = TabularConfig(max_steps=3)
     env = cfg.make_env()
-    env.reset(seed=0)
     # diagonal neighbours are never on opposite sides of one cell: standing still, no capture
-    env._pos = [[0, 0], [1, 1], [3, 3]]
+    env.reset(seed=0, options={"positions": [[0, 0], [1, 1], [3, 3]]})
     seen = []
     for _ in range(3):
         _, rewards, terminated, truncated, info = env.step([STAY, STAY])
@@ -176,9 +183,7 @@ def test_a_capturing_round_pays_the_capture_reward():
     # the prey at (2, 2), A west of it, B north of the east cell.  The prey moves first; if it
     # stays, B's move south closes the trap A-prey-B.  Try seeds until the prey stays.
     for seed in range(200):
-        env = GridPursuit(5)
-        env.reset(seed=seed)
-        env._pos = [[1, 2], [3, 3], [2, 2]]
+        env = _placed(GridPursuit(5), (1, 2), (3, 3), (2, 2), seed=seed)
         _, rewards, terminated, truncated, info = env.step([STAY, S])
         if info["positions"][2].tolist() == [2, 2]:
             assert terminated and not truncated and info["captured"]
@@ -190,12 +195,29 @@ def test_a_capturing_round_pays_the_capture_reward():
 def test_evasive_prey_never_approaches_a_hunter():
     env = GridPursuit(5, prey="evasive")
     for seed in range(300):
-        env.reset(seed=seed)
-        before = [env._distance(env._pos[2], h) for h in env._pos[:2]]
-        env._move_prey()
-        after = [env._distance(env._pos[2], h) for h in env._pos[:2]]
+        _, info = env.reset(seed=seed)
+        start = info["positions"].tolist()
+        before = [env.distance(start[2], h) for h in start[:2]]
+        _, _, terminated, _, info = env.step([STAY, STAY])     # only the prey moves
+        moved = info["positions"].tolist()
+        assert moved[:2] == start[:2]
+        after = [env.distance(moved[2], h) for h in moved[:2]]
         assert all(a >= b for a, b in zip(after, before))
-        assert len({tuple(p) for p in env._pos}) == 3
+        assert len({tuple(p) for p in moved}) == 3
+
+
+def test_reset_options_are_checked():
+    env = GridPursuit(5)
+    with pytest.raises(ValueError, match="distinct"):
+        env.reset(options={"positions": [(0, 0), (0, 0), (1, 1)]})
+    with pytest.raises(ValueError, match="range"):
+        env.reset(options={"positions": [(0, 0), (5, 0), (1, 1)]})
+    with pytest.raises(ValueError, match="integers"):
+        env.reset(options={"positions": [(0, 0.5), (2, 0), (1, 1)]})
+    with pytest.raises(ValueError, match="unknown reset option"):
+        env.reset(options={"cells": []})
+    with pytest.raises(TypeError, match="options"):
+        env.reset(options=[(0, 0)])
 
 
 # ---------------------------------------------------------------------------- training
@@ -238,8 +260,8 @@ def test_greedy_episode_trace_is_consistent():
     assert trace.actions.shape == (trace.steps, 2)
     assert trace.captured
     env = GridPursuit(5)
-    env._pos = trace.positions[-1].tolist()
-    assert env._captured()
+    env.reset(options={"positions": trace.positions[-1]})
+    assert env.captured
 
 
 # ---------------------------------------------------------------------------- table sizes

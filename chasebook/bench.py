@@ -34,7 +34,7 @@ from chasebook.chase import AGENTS, ChaseEnv
 from chasebook.config import ChaseConfig
 from chasebook.engine import train_batch
 from chasebook.mesh import Mesh
-from chasebook.qlearning import QAgent, init_q_networks
+from chasebook.qlearning import init_q_networks
 from chasebook.ngnet import NGnet
 from chasebook.training import trial_generators
 
@@ -55,8 +55,8 @@ def straightforward_trial(config: ChaseConfig, seed: int, n_episodes: int) -> in
     env_rng, init_rng = trial_generators(seed)
     env = ChaseEnv(config)
     env.np_random = env_rng
-    c, a, w = init_q_networks(config, init_rng, 2)
-    nets = [NGnet(c[k], a[k], w[k]) for k in range(2)]
+    centres, alphas, weights = init_q_networks(config, init_rng, 2)
+    nets = [NGnet(centres[k], alphas[k], weights[k]) for k in range(2)]
     mesh = Mesh.from_config(config)
     scale = config.input_scale
 

@@ -49,7 +49,7 @@ __all__ = [
     "Assessment", "StepOutcome",
     "wrap_position", "minimal_image", "vector_norm", "observations", "distances",
     "uniform_disc_from_uniforms", "apply_move", "move_chasers",
-    "reward_case", "capture_probability", "rewards_from_case", "assess", "reward",
+    "reward_case", "capture_probability", "rewards_from_case", "assess",
     "prey_step", "split_step_uniforms", "initial_positions", "draw_step_randomness",
     "step_positions", "validate_actions", "ChaseEnv",
 ]
@@ -442,28 +442,6 @@ def assess(positions: np.ndarray, capture_u: np.ndarray, config: ChaseConfig) ->
         ``(reward, captured, case, capture_probability)``, each of the broadcast batch shape.
     """
     return _assess(_geometry(positions, config.world_size), capture_u, config)
-
-
-def reward(positions: np.ndarray, config: ChaseConfig,
-           rng: np.random.Generator) -> Assessment:
-    """The reward rules of §3.2 of Tamakoshi & Ishii (2002) with the capture draw from ``rng``.
-
-    Parameters
-    ----------
-    positions : array_like, shape (..., 3, 2)
-        Rows ``[prey, A, B]``.
-    config : ChaseConfig
-    rng : numpy.random.Generator
-        One call ``rng.random(batch_shape)`` gives the capture draws.
-
-    Returns
-    -------
-    Assessment
-        As :func:`assess`.  (:class:`ChaseEnv` does not call this: its capture draw is
-        ``u[0]`` of the step's draws, see :func:`draw_step_randomness`.)
-    """
-    p = _check_positions(positions)
-    return assess(p, rng.random(p.shape[:-2]), config)
 
 
 # -------------------------------------------------------------------------------------- prey

@@ -16,14 +16,10 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 __all__ = ["ChaseConfig"]
-
-
-def _fields_doc(cls):
-    return {f.name: f for f in dataclasses.fields(cls)}
 
 
 @dataclass(frozen=True)
@@ -234,7 +230,7 @@ class ChaseConfig:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "ChaseConfig":
         """Rebuild a config from :meth:`to_dict` output; unknown keys raise ``ValueError``."""
-        unknown = set(data) - set(_fields_doc(cls))
+        unknown = set(data) - {f.name for f in dataclasses.fields(cls)}
         if unknown:
             raise ValueError(f"unknown ChaseConfig field(s) {sorted(unknown)}")
         return cls(**data)

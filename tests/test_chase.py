@@ -14,7 +14,7 @@ from hypothesis.extra.numpy import arrays
 from chasebook.chase import (AGENTS, CASE_1, CASE_2, CASE_NEITHER, CASE_ONE_IN_ZONE, ChaseEnv,
                              apply_move, assess, capture_probability, distances,
                              draw_step_randomness, initial_positions, minimal_image,
-                             move_chasers, observations, prey_step, reward, reward_case,
+                             move_chasers, observations, prey_step, reward_case,
                              rewards_from_case, split_step_uniforms, step_positions,
                              uniform_disc_from_uniforms, vector_norm, wrap_position)
 from chasebook.config import ChaseConfig
@@ -243,9 +243,6 @@ def test_capture_frequency_matches_probability():
     captured = assess(p, np.random.default_rng(20020).random(n), CONFIG).captured
     se = math.sqrt(expected * (1 - expected) / n)
     assert abs(captured.mean() - expected) < 4 * se
-    # the convenience form draws the same number from a generator
-    r = reward(np.broadcast_to(p, (n, 3, 2)), CONFIG, np.random.default_rng(20020))
-    np.testing.assert_array_equal(r.captured, captured)
 
 
 def test_capture_probability_formula_on_random_clusters():

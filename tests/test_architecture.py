@@ -1,0 +1,249 @@
+"""The import rule of ARCHITECTURE.md, enforced.
+
+The layers are read from the table in ARCHITECTURE.md (the one place they are defined); every
+import of the package, including those inside functions, is read with ``ast``.  The checks fail
+on a module missing from the table, an import from a lower layer into a higher one, an import
+cycle, a private name imported from another module, or a heavy plotting/widget/progress library
+imported at module level by the numerical core.  Each check is also shown to fail on a planted
+violation.
+"""
+
+from __future__ import annotations
+
+import ast
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "chasebook"
+ARCHITECTURE = ROOT / "ARCHITECTURE.md"
+
+HEAVY = ("matplotlib", "ipywidgets", "tqdm", "IPython")
+"""libraries the numerical core may import only inside functions"""
+CORE_TOP_LAYER = 8
+"""layers 1..8 are the numerical core"""
+
+
+# ---------------------------------------------------------------------------------- reading
+def read_layers(text: str) -> dict[str, int]:
+    """module -> layer number, from the rows ``| <n> <name> | `module` | ... |`` of the table."""
+    layers = {}
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) < 2:
+            continue
+        number = re.match(r"(\d+)\b", cells[0])
+        module = re.fullmatch(r"`([A-Za-z_][\w.]*)`", cells[1])
+        if number and module:
+            if module.group(1) in layers:
+                raise ValueError(f"{module.group(1)} stands twice in the layer table")
+            layers[module.group(1)] = int(number.group(1))
+    return layers
+
+
+def unit_of(path: Path, package: Path) -> str:
+    """The table's name of a source file: ``argmax`` for argmax.py, ``plotting`` for anything in
+    plotting/, ``chasebook`` for the package's ``__init__``."""
+    rel = path.relative_to(package)
+    if len(rel.parts) > 1:
+        return rel.parts[0]
+    return "chasebook" if rel.stem == "__init__" else rel.stem
+
+
+def _target(name: str, package: Path) -> str | None:
+    """The unit a dotted ``chasebook...`` name belongs to (None outside the package)."""
+    parts = name.split(".")
+    if parts[0] != "chasebook":
+        return None
+    if len(parts) == 1:
+        return "chasebook"
+    first = parts[1]
+    if (package / f"{first}.py").is_file() or (package / first).is_dir():
+        return first
+    return "chasebook"                      # a name defined in the package's __init__
+
+
+class Import:
+    def __init__(self, source: str, target: str, names: list[str], line: int, top: bool,
+                 file: Path):
+        self.source, self.target, self.names, self.line, self.top, self.file = (
+            source, target, names, line, top, file)
+
+    def __repr__(self) -> str:
+        return f"{self.file.name}:{self.line} {self.source} -> {self.target} {self.names}"
+
+
+def read_imports(package: Path):
+    """Every import of the package's files: (imports inside the package, heavy imports at
+    module level as (unit, library, file, line))."""
+    inside, heavy = [], []
+    for path in sorted(package.rglob("*.py")):
+        source = unit_of(path, package)
+        tree = ast.parse(path.read_text(), filename=str(path))
+        top_level = {id(node) for node in tree.body}
+        for node in ast.walk(tree):
+            top = id(node) in top_level
+            if isinstance(node, ast.Import):
+                for alias in node.names:
+                    target = _target(alias.name, package)
+                    if target is not None:
+                        inside.append(Import(source, target, [], node.lineno, top, path))
+                    elif top and alias.name.split(".")[0] in HEAVY:
+                        heavy.append((source, alias.name, path, node.lineno))
+            elif isinstance(node, ast.ImportFrom):
+                if node.level:                # relative: resolve against the file's package
+                    base = ["chasebook"] + list(path.relative_to(package).parts[:-1])
+                    base = base[:len(base) - (node.level - 1)]
+                    module = ".".join(base + ([node.module] if node.module else []))
+                else:
+                    module = node.module or ""
+                names = [alias.name for alias in node.names]
+                if module == "chasebook":     # `from chasebook import x`: x a module or a name
+                    for name in names:
+                        target = _target(f"chasebook.{name}", package)
+                        picked = [] if target != "chasebook" else [name]
+                        inside.append(Import(source, target, picked, node.lineno, top, path))
+                    continue
+                target = _target(module, package)
+                if target is not None:
+                    private_module = module.split(".")[-1].startswith("_")
+                    # names taken from a private module of one's own unit are internal
+                    inside.append(Import(source, target,
+                                         [] if (target == source and private_module) else names,
+                                         node.lineno, top, path))
+                elif top and module.split(".")[0] in HEAVY:
+                    heavy.append((source, module, path, node.lineno))
+    return inside, heavy
+
+
+# ---------------------------------------------------------------------------------- checking
+def find_cycle(edges: dict[str, set[str]]) -> list[str] | None:
+    """A cycle of the directed graph as a list of nodes (first == last), or None."""
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(node):
+        state[node] = 1
+        stack.append(node)
+        for nxt in sorted(edges.get(node, ())):
+            if state.get(nxt) == 1:
+                return stack[stack.index(nxt):] + [nxt]
+            if state.get(nxt) is None:
+                found = visit(nxt)
+                if found:
+                    return found
+        stack.pop()
+        state[node] = 2
+        return None
+
+    for node in sorted(edges):
+        if state.get(node) is None:
+            found = visit(node)
+            if found:
+                return found
+    return None
+
+
+def violations(package: Path, layers: dict[str, int]) -> list[str]:
+    """Every breach of the rule in the package at ``package``, as readable lines."""
+    out = []
+    units = {unit_of(p, package) for p in package.rglob("*.py")}
+    for unit in sorted(units - set(layers)):
+        out.append(f"{unit}: not in the layer table of ARCHITECTURE.md")
+    inside, heavy = read_imports(package)
+    edges: dict[str, set[str]] = {}
+    for imp in inside:
+        if imp.target == imp.source:
+            continue
+        edges.setdefault(imp.source, set()).add(imp.target)
+        lo, hi = layers.get(imp.source), layers.get(imp.target)
+        if lo is not None and hi is not None and hi > lo:
+            out.append(f"{imp!r}: layer {lo} imports layer {hi} (upward)")
+        private = [n for n in imp.names if n.startswith("_") and not n.startswith("__")]
+        if private:
+            out.append(f"{imp!r}: imports private name(s) {private} of another module")
+    cycle = find_cycle(edges)
+    if cycle:
+        out.append("import cycle: " + " -> ".join(cycle))
+    for unit, library, path, line in heavy:
+        if layers.get(unit, CORE_TOP_LAYER + 1) <= CORE_TOP_LAYER:
+            out.append(f"{path.name}:{line} {unit}: numerical core imports {library} at "
+                       f"module level")
+    return out
+
+
+LAYERS = read_layers(ARCHITECTURE.read_text())
+
+
+# ------------------------------------------------------------------------------------ tests
+def test_the_table_places_the_layers_in_order():
+    assert LAYERS["_version"] == 1 and LAYERS["chasebook"] == max(LAYERS.values())
+    assert LAYERS["ngnet"] < LAYERS["_numba_update"] < LAYERS["qlearning"] < LAYERS["engine"]
+    # room for the planned modules: a sweep between engine/io and plotting/cli, a renderer next
+    # to the PettingZoo environment
+    assert max(LAYERS["engine"], LAYERS["io"], LAYERS["evaluation"]) <= LAYERS["sweep"]
+    assert LAYERS["sweep"] < LAYERS["plotting"] < LAYERS["cli"]
+    assert LAYERS["render"] == LAYERS["pettingzoo_env"]
+
+
+def test_the_package_follows_the_import_rule():
+    assert violations(PACKAGE, LAYERS) == []
+
+
+def test_imports_are_found_inside_functions_too():
+    inside, _ = read_imports(PACKAGE)
+    lazy = [(i.source, i.target) for i in inside if not i.top]
+    assert ("argmax", "_numba_search") in lazy          # the backend is imported on demand
+    assert ("widgets", "plotting") in lazy
+
+
+def _copy(tmp_path: Path) -> Path:
+    copy = tmp_path / "chasebook"
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__", "data"))
+    return copy
+
+
+def test_a_planted_upward_import_inside_a_function_fails(tmp_path):
+    copy = _copy(tmp_path)
+    with open(copy / "mesh.py", "a") as f:
+        f.write("\n\ndef _planted():\n    from chasebook.cli import main\n    return main\n")
+    found = violations(copy, LAYERS)
+    assert any("mesh -> cli" in v and "upward" in v for v in found), found
+
+
+def test_a_planted_cycle_fails(tmp_path):
+    copy = _copy(tmp_path)
+    # ngnet and chase share a layer: sideways imports are allowed, a cycle is not
+    for name, other in (("ngnet", "chase"), ("chase", "ngnet")):
+        with open(copy / f"{name}.py", "a") as f:
+            f.write(f"\n\ndef _planted():\n    import chasebook.{other}\n")
+    found = violations(copy, LAYERS)
+    assert any(v.startswith("import cycle:") and "chase" in v and "ngnet" in v
+               for v in found), found
+    assert not any("upward" in v for v in found)
+
+
+def test_a_planted_private_import_and_an_unplaced_module_fail(tmp_path):
+    copy = _copy(tmp_path)
+    (copy / "stray.py").write_text("from chasebook.ngnet import _softmax\n")
+    with open(copy / "qlearning.py", "a") as f:
+        f.write("\nimport matplotlib.pyplot\n")
+    found = violations(copy, LAYERS)
+    assert any("stray: not in the layer table" in v for v in found), found
+    assert any("private name(s) ['_softmax']" in v for v in found), found
+    assert any("qlearning: numerical core imports matplotlib.pyplot" in v for v in found), found
+
+
+def test_cycle_finder_on_synthetic_graphs():
+    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": set()}) is None
+    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
+    assert find_cycle({"a": {"a"}}) == ["a", "a"]
+
+
+def test_table_parser_rejects_a_module_placed_twice():
+    text = "| 1 base | `a` | x | | |\n| 2 top | `a` | y | | |\n"
+    with pytest.raises(ValueError, match="twice"):
+        read_layers(text)

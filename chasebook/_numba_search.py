@@ -501,25 +501,12 @@ def _as_f64(a) -> np.ndarray:
 
 def ngnet_mesh_search_numba(state_x: np.ndarray, centres: np.ndarray, alphas: np.ndarray,
                             weights: np.ndarray, mesh: Mesh) -> StackSearch:
-    """Compiled :func:`chasebook.argmax.ngnet_mesh_search`: same arguments and results.
+    """Compiled :func:`chasebook.argmax.ngnet_mesh_search_numpy`: the same arguments (weights
+    may also be (P, M, 1); any dtype and layout is converted to C-contiguous float64) and a
+    :class:`~chasebook.mesh.StackSearch` of the same shapes.
 
-    Parameters
-    ----------
-    state_x : array (P, N - 2)
-        The (scaled) state part of the input, one per network.
-    centres, alphas : arrays (P, M, N), (P, M)
-        NGnet parameters of the P networks.
-    weights : array (P, M) (or (P, M, 1))
-        Scalar output weights.
-    mesh : Mesh
-
-    Returns
-    -------
-    StackSearch
-        ``actions`` (P, 2), the greedy action of each network (|a| <= mesh.max_move), bitwise the
-        NumPy version's except between candidates whose values are tied to rounding;
-        ``values`` (P,), Q(s, action), within ~1e-13 relative of the NumPy version's; ``path``,
-        the circle centres a_0, ..., a_n, each (P, 2).
+    The actions are bitwise the NumPy version's except between candidates whose values are tied
+    to rounding; the values agree within ~1e-13 relative (see the module notes).
 
     References
     ----------

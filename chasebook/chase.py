@@ -39,6 +39,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from chasebook.checks import check_reset_options
 from chasebook.config import ChaseConfig
 
 __all__ = [
@@ -742,13 +743,7 @@ class ChaseEnv:
         """
         if seed is not None:
             self.np_random = np.random.default_rng(seed)
-        options = {} if options is None else options
-        if not isinstance(options, Mapping):
-            raise TypeError(f"options must be a dict or None, got {type(options).__name__}")
-        unknown = sorted(str(key) for key in options if key != "positions")
-        if unknown:
-            raise ValueError(f"unknown reset option(s) {unknown}; the only option is "
-                             f"'positions'")
+        options = check_reset_options(options)
         if "positions" in options:
             positions = self._checked_positions(options["positions"])
         else:

@@ -6,12 +6,13 @@ Every check raises ``ValueError`` naming the argument and the value it got.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 __all__ = ["is_real", "is_int", "check_int", "check_seed", "check_finite", "check_unit",
-           "check_choice", "progress_bar"]
+           "check_choice", "check_reset_options", "progress_bar"]
 
 
 def is_real(value: Any) -> bool:
@@ -70,3 +71,17 @@ def check_choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
     if value not in choices:
         raise ValueError(f"{name} must be one of {choices}, got {value!r}")
     return value
+
+
+def check_reset_options(options: Any, allowed: tuple[str, ...] = ("positions",)) -> Mapping:
+    """The ``options`` of an environment's ``reset``: None (no options) or a mapping whose keys
+    are all ``allowed``."""
+    options = {} if options is None else options
+    if not isinstance(options, Mapping):
+        raise TypeError(f"options must be a dict or None, got {type(options).__name__}")
+    unknown = sorted(str(key) for key in options if key not in allowed)
+    if unknown:
+        raise ValueError(f"unknown reset option(s) {unknown}; the only option"
+                         f"{'s are' if len(allowed) > 1 else ' is'} "
+                         f"{', '.join(repr(a) for a in allowed)}")
+    return options

@@ -215,7 +215,7 @@ class ChaseConfig:
 
     def replace(self, **changes: Any) -> "ChaseConfig":
         """A copy with ``changes`` applied (validated)."""
-        unknown = set(changes) - set(_fields_doc(type(self)))
+        unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
         if unknown:
             raise ValueError(f"ChaseConfig has no field(s) {sorted(unknown)}")
         return dataclasses.replace(self, **changes)

@@ -48,7 +48,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from chasebook.checks import check_choice, check_finite, check_int, check_seed, is_int
+from chasebook.checks import (check_choice, check_finite, check_int, check_reset_options,
+                              check_seed, is_int)
 
 __all__ = ["ACTIONS", "MOVES", "CAPTURE_RULES", "PREY_RULES", "GridPursuit", "state_index"]
 
@@ -170,13 +171,7 @@ class GridPursuit:
             ``positions`` (3, 2) and ``t`` (0).
         """
         check_seed(seed, allow_none=True)
-        options = {} if options is None else options
-        if not isinstance(options, Mapping):
-            raise TypeError(f"options must be a dict or None, got {type(options).__name__}")
-        unknown = sorted(str(key) for key in options if key != "positions")
-        if unknown:
-            raise ValueError(f"unknown reset option(s) {unknown}; the only option is "
-                             f"'positions'")
+        options = check_reset_options(options)
         if seed is not None or self.np_random is None:
             self.np_random = np.random.default_rng(seed)
         if "positions" in options:

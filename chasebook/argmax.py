@@ -5,7 +5,7 @@ on the mesh points inside the circle and the best point becomes the centre a_1 o
 smaller circle of radius I_1 = shrink * I_0, and so on for a fixed number of levels.  Only points
 with |a| <= max_move are ever candidates, so the result always satisfies the action constraint.
 
-Two implementations share one mesh:
+Two implementations share one mesh (:class:`chasebook.mesh.Mesh`, re-exported here):
 
 * :func:`mesh_search` takes any vectorised function ``f(actions) -> values``; it is the readable
   reference, and works for test functions and for any Q;
@@ -178,7 +178,8 @@ def ngnet_mesh_search_numpy(state_x: np.ndarray, centres: np.ndarray, alphas: np
     -----
     Equal to :func:`mesh_search` applied to the directly evaluated NGnet: the same candidates
     and, up to rounding in the last bits (relative 1e-13 or better), the same values; where a
-    factorised sum underflows (below :data:`chasebook.mesh.UNDERFLOW`) those networks are re-evaluated in the log domain.
+    factorised sum underflows (below :data:`chasebook.mesh.UNDERFLOW`) those networks are
+    re-evaluated in the log domain.
     """
     p = state_x.shape[0]
     c = state_exponents(state_x, centres, alphas)

@@ -1,8 +1,9 @@
 """A store of trained ablations on disk, so that the chapters of the book share trained chasers.
 
-The first chapter that needs an ablation computes it 
-(:func:`chasebook.experiments.annealing_ablation`), later ones load it.  Entries are ordinary :func:`chasebook.io.save_result` files in a folder
-named by a hash of everything the result depends on.
+The first chapter that needs an ablation computes it
+(:func:`chasebook.experiments.annealing_ablation`), later ones load it.  Entries are ordinary
+:func:`chasebook.io.save_result` files in a folder named by a hash of everything the result
+depends on.
 """
 
 from __future__ import annotations

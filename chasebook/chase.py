@@ -22,7 +22,7 @@ The module has two layers.
   documented order (see :class:`ChaseEnv`) and calls the pure functions with batch shape ``(1,)``.
 
 The batched training engine runs a compiled twin of :func:`step_positions`
-(:mod:`chasebook._numba_step`) that is bitwise the same (tested): it repeats these operations in
+(:mod:`chasebook._numba_world`) that is bitwise the same (tested): it repeats these operations in
 this order and leaves ``cos``, ``sin`` and ``exp`` to NumPy.
 
 References

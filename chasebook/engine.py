@@ -208,11 +208,11 @@ def _run_numpy(config, rec, env_rngs, centres, alphas, weights, positions, bar):
     while idx.size:
         b = idx.size
         pos = positions[idx]
-        c = centres[idx].reshape(2 * b, m, -1)
-        a = alphas[idx].reshape(2 * b, m)
-        w = weights[idx].reshape(2 * b, m, 1)
+        net_c = centres[idx].reshape(2 * b, m, -1)      # the 2b networks, gathered
+        net_a = alphas[idx].reshape(2 * b, m)
+        net_w = weights[idx].reshape(2 * b, m, 1)
         obs = observations(pos, config.world_size).reshape(2 * b, -1)       # (2b, 4)
-        acts = greedy_actions(obs, c, a, w, mesh, scale).actions             # (2b, 2)
+        acts = greedy_actions(obs, net_c, net_a, net_w, mesh, scale).actions     # (2b, 2)
         out = advance(config, pos, acts.reshape(b, 2, 2), env_rngs, idx, step_positions)
         t[idx] += 1
         terminated = out.captured
@@ -220,11 +220,11 @@ def _run_numpy(config, rec, env_rngs, centres, alphas, weights, positions, bar):
         next_obs = observations(out.positions, config.world_size).reshape(2 * b, -1)
         final = terminated if config.bootstrap_truncated else terminated | truncated
         upd = q_learning_step(obs, acts, np.repeat(out.reward, 2), next_obs,
-                              np.repeat(final, 2), np.repeat(eta_now[idx], 2), c, a, w,
-                              config, mesh)
-        centres[idx] = c.reshape(b, 2, m, -1)
-        alphas[idx] = a.reshape(b, 2, m)
-        weights[idx] = w.reshape(b, 2, m, 1)
+                              np.repeat(final, 2), np.repeat(eta_now[idx], 2), net_c, net_a,
+                              net_w, config, mesh)
+        centres[idx] = net_c.reshape(b, 2, m, -1)       # scattered back
+        alphas[idx] = net_a.reshape(b, 2, m)
+        weights[idx] = net_w.reshape(b, 2, m, 1)
         abs_td = np.abs(upd.target - upd.q).reshape(b, 2)
         td_sum[idx] += abs_td[:, 0]
         td_sum[idx] += abs_td[:, 1]

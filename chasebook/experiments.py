@@ -223,7 +223,8 @@ class QSnapshot:
 def q_snapshot(agent_b, obs, name: str, offset_b, offset_a, resolution: int = 61) -> QSnapshot:
     """Chaser B's Q over its action disc at observation ``obs`` (B's view of A at ``offset_a``
     and B at ``offset_b`` from the prey): the heat map, the greedy action and the search path
-    (:meth:`chasebook.qlearning.QAgent.q_over_disc` and :meth:`~chasebook.qlearning.QAgent.search`)."""
+    (:meth:`chasebook.qlearning.QAgent.q_over_disc` and
+    :meth:`~chasebook.qlearning.QAgent.search`)."""
     disc = agent_b.q_over_disc(obs, resolution)
     found = agent_b.search(obs)
     return QSnapshot(name=name, prey=np.zeros(2), chaser_a=np.array(offset_a, dtype=float),

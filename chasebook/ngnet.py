@@ -148,7 +148,7 @@ def gradients(x: np.ndarray, d: np.ndarray, centres: np.ndarray, alphas: np.ndar
     n_in = x.shape[-1]
     diff = x[..., None, :] - centres                      # (..., M, N)
     sq = np.sum(diff * diff, axis=-1)                     # (..., M)
-    act = _softmax(log_gaussian_exponent(sq, alphas, n_in))                                # (..., M)
+    act = _softmax(log_gaussian_exponent(sq, alphas, n_in))  # (..., M)
     y = np.sum(act[..., :, None] * weights, axis=-2)      # (..., D)
     err = y - d                                           # (..., D)
     s = np.sum((weights - y[..., None, :]) * err[..., None, :], axis=-1)   # (..., M)

@@ -1,4 +1,4 @@
-"""Training and evaluation of the two Q-learning chasers (§2.4, §3.4 of Tamakoshi & Ishii (2002)).
+"""One training trial of the two Q-learning chasers (§2.4, §3.4 of Tamakoshi & Ishii (2002)).
 
 :func:`train` is the one-trial code path, written to be read top to bottom: an environment, two
 :class:`~chasebook.qlearning.QAgent` s, episodes of (act, step, update).  The batched engine

@@ -12,7 +12,8 @@ from chasebook.plotting._qfunction import *  # noqa: F401,F403
 from chasebook.plotting._search import *  # noqa: F401,F403
 from chasebook.plotting._tabular import *  # noqa: F401,F403
 
-from chasebook.plotting import _chase, _learning, _ngnet, _qfunction, _search, _tabular  # noqa: E402
+from chasebook.plotting import (_chase, _learning, _ngnet, _qfunction,  # noqa: E402
+                                _search, _tabular)
 
 __all__ = [name for module in (_chase, _learning, _ngnet, _qfunction, _search, _tabular)
            for name in module.__all__]

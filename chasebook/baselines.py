@@ -33,7 +33,11 @@ HEURISTIC_NEAR = 0.3
 sides is case 1 with capture probability exp(-0.6) = 0.55 per step"""
 
 
-def _as_array(observations: Any) -> tuple[np.ndarray, bool]:
+def _as_array(observations: Any, config: ChaseConfig | None
+              ) -> tuple[np.ndarray, bool, ChaseConfig]:
+    """The observations as an array (..., 2, 4), whether they came as a dict, and the config
+    (``ChaseConfig()`` if None)."""
+    config = ChaseConfig() if config is None else config
     if isinstance(observations, Mapping):
         missing = [agent for agent in AGENTS if agent not in observations]
         if missing:
@@ -41,12 +45,12 @@ def _as_array(observations: Any) -> tuple[np.ndarray, bool]:
         obs = np.stack([np.asarray(observations[agent], dtype=np.float64) for agent in AGENTS])
         if obs.shape != (2, 4):
             raise ValueError(f"each observation must have shape (4,), got {obs.shape[1:]}")
-        return obs, True
+        return obs, True, config
     obs = np.asarray(observations, dtype=np.float64)
     if obs.shape[-2:] != (2, 4):
         raise ValueError(f"observations must be a dict of (4,) arrays or an array of shape "
                          f"(..., 2, 4), got shape {obs.shape}")
-    return obs, False
+    return obs, False, config
 
 
 def _as_output(actions: np.ndarray, as_dict: bool) -> dict[str, np.ndarray] | np.ndarray:
@@ -76,8 +80,7 @@ def random_policy(observations: Any, rng: np.random.Generator,
     dict of str to numpy.ndarray (2,), or numpy.ndarray (..., 2, 2)
         Same form as ``observations``.
     """
-    config = ChaseConfig() if config is None else config
-    obs, as_dict = _as_array(observations)
+    obs, as_dict, config = _as_array(observations, config)
     u = rng.random(obs.shape[:-1] + (2,))
     return _as_output(uniform_disc_from_uniforms(u[..., 0], u[..., 1], config.max_move),
                       as_dict)
@@ -126,8 +129,7 @@ def heuristic_policy(observations: Any, config: ChaseConfig | None = None,
     dict of str to numpy.ndarray (2,), or numpy.ndarray (..., 2, 2)
         Same form as ``observations``.
     """
-    config = ChaseConfig() if config is None else config
-    obs, as_dict = _as_array(observations)
+    obs, as_dict, config = _as_array(observations, config)
     a_to_prey = obs[..., 0, 0:2]
     b_to_prey = obs[..., 1, 0:2]
     b_to_a = obs[..., 1, 2:4]

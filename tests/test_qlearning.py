@@ -186,6 +186,41 @@ def test_greedy_is_the_mesh_search_of_q_values(seed):
     assert value == pytest.approx(float(ref.value), rel=1e-9)
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_search_is_greedy_with_the_path_of_the_generic_search(seed):
+    """QAgent.search: the action and value of greedy, and the circle centres and evaluation
+    count of mesh_search on Q(s, .); with another mesh it searches the same Q."""
+    agent = random_agent(seed)
+    obs = np.random.default_rng(seed).uniform(-3.5, 3.5, 4)
+    found = agent.search(obs)
+    action, value = agent.greedy(obs)
+    assert np.array_equal(found.action, action) and float(found.value) == value
+    ref = mesh_search(lambda a: agent.q_values(obs, a), agent.mesh)
+    assert len(found.path) == len(ref.path)
+    for got, want in zip(found.path, ref.path):
+        assert np.array_equal(got, want)
+    assert found.evaluations == ref.evaluations
+    from chasebook.mesh import Mesh
+
+    fine = Mesh(points=21, radii=(0.95, 0.2, 0.05, 0.01, 0.002))
+    ref_fine = mesh_search(lambda a: agent.q_values(obs, a), fine)
+    assert np.array_equal(agent.search(obs, fine).action, ref_fine.action)
+
+
+def test_q_over_disc_is_q_values_inside_and_nan_outside():
+    agent = random_agent(4)
+    obs = np.array([0.5, -1.0, 2.0, 0.3])
+    disc = agent.q_over_disc(obs, resolution=15)
+    assert disc.grid.shape == (15,) and disc.q.shape == (15, 15)
+    xx, yy = np.meshgrid(disc.grid, disc.grid, indexing="ij")
+    inside = xx ** 2 + yy ** 2 <= agent.config.max_move ** 2
+    assert np.isnan(disc.q[~inside]).all() and not np.isnan(disc.q[inside]).any()
+    np.testing.assert_array_equal(
+        disc.q[inside], agent.q_values(obs, np.stack([xx[inside], yy[inside]], axis=-1)))
+    with pytest.raises(ValueError, match="resolution"):
+        agent.q_over_disc(obs, resolution=1)
+
+
 # --------------------------------------------------------------------- initial networks
 def test_init_q_networks_follow_the_documented_distribution():
     cfg = ChaseConfig(n_units=200, init_sigma=0.4, init_weight=-0.5)

@@ -1,5 +1,5 @@
-"""Tests of the compiled world step and Q-learning update (chasebook._numba_world, chasebook._numba_update) and of the
-compiled loop of the batched engine.
+"""Tests of the compiled world step and Q-learning update (chasebook._numba_world,
+chasebook._numba_update), of the compiled loop of the batched engine and of the backend switch.
 
 * The world step must be *bitwise* the reference :func:`chasebook.chase.step_positions` (every
   field of the StepOutcome, on any input, including the wrap-around edge cases): it performs

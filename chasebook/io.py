@@ -23,6 +23,7 @@ from chasebook._version import __version__
 from chasebook.config import ChaseConfig
 from chasebook.ngnet import NGnet
 from chasebook.qlearning import INPUT_DIM, QAgent
+from chasebook.training import TrainResult
 
 __all__ = ["save_agents", "load_agents", "save_result", "load_result", "FORMAT_VERSION"]
 
@@ -139,8 +140,6 @@ def save_result(path, result) -> Path:
 
 def load_result(path):
     """Load a :class:`chasebook.training.TrainResult` written by :func:`save_result`."""
-    from chasebook.training import TrainResult
-
     arrays, meta = _read(path, "train_result")
     missing = [name for name in _RESULT_ARRAYS if name not in arrays]
     if missing:

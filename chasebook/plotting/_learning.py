@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
+from chasebook.plotting._chase import plot_trajectories
 from chasebook.plotting._common import fig_ax as _fig_ax
 
 __all__ = ["plot_learning_curves", "plot_single_trials", "plot_evaluation",
@@ -128,8 +129,6 @@ def _baseline_lines(ax, baselines) -> None:
 def plot_trajectory_examples(tracks, config, *, title: str | None = None) -> Figure:
     """Fig. 5: trajectories of prey (thin), A (medium) and B (thick), one panel per episode,
     drawn across the wrap-around edges, the capture marked by two arcs."""
-    from chasebook.plotting._chase import plot_trajectories
-
     fig = Figure(figsize=(3.3 * len(tracks), 3.5), layout="constrained")
     axes = np.atleast_1d(fig.subplots(1, len(tracks)))
     for k, (ax, track) in enumerate(zip(axes, tracks)):

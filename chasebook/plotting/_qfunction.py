@@ -7,6 +7,8 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
+from chasebook.situations import A_OFFSET, PAPER_DIRECTIONS, SITUATIONS
+
 __all__ = ["plot_situations", "plot_q_snapshots", "draw_q_snapshot", "compass_name",
            "explorer_half_width", "draw_explorer_world", "plot_explorer_frame",
            "plot_q_over_training"]
@@ -14,8 +16,6 @@ __all__ = ["plot_situations", "plot_q_snapshots", "draw_q_snapshot", "compass_na
 
 def plot_situations(snapshots=None, *, ax=None) -> Figure:
     """Fig. 6 redrawn: the unit circle around the prey, A 0.5 south, B's three positions."""
-    from chasebook.situations import A_OFFSET, PAPER_DIRECTIONS, SITUATIONS
-
     if ax is None:
         fig = Figure(figsize=(4.2, 4.2), layout="constrained")
         ax = fig.add_subplot()
@@ -60,8 +60,6 @@ def draw_q_snapshot(ax, snap, *, vmin=None, vmax=None, show_path: bool = True):
         path = np.array(snap.path)
         ax.plot(path[:, 0], path[:, 1], "-o", color="w", ms=2.5, lw=0.8)
     ax.plot(*snap.action, "*", color="red", ms=12, mec="k", label="argmax (mesh search)")
-    from chasebook.situations import PAPER_DIRECTIONS
-
     d = PAPER_DIRECTIONS.get(snap.name)
     if d is not None:
         ax.annotate("", xy=(0.9 * np.cos(d), 0.9 * np.sin(d)), xytext=(0, 0),
@@ -178,8 +176,6 @@ def plot_explorer_frame(frame, *, fig: Figure | None = None, vmin=None, vmax=Non
     draw_explorer_world(ax_w, frame, half_width=half_width, legend=False)
     if show_path:
         ax_q.plot([], [], "-o", color="0.6", ms=2.5, lw=0.8, label="search path (circle centres)")
-    from chasebook.situations import PAPER_DIRECTIONS
-
     if frame.snap.name in PAPER_DIRECTIONS:
         ax_q.plot([], [], "--", color="0.6", label="best move reported in the paper")
     handles, labels = [], []

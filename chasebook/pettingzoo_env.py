@@ -1,10 +1,29 @@
 """The chase task as a PettingZoo ``ParallelEnv`` (optional extra ``chasebook[pettingzoo]``).
 
 :class:`ChaseParallelEnv` wraps :class:`chasebook.chase.ChaseEnv` (§3.1-3.2 of Tamakoshi &
-Ishii (2002)) with Gymnasium spaces so that PettingZoo's own ``parallel_api_test`` can check it
-and PettingZoo tools can drive it.  Observation space: ``Box(-L/2, L/2, (4,), float64)``, the
-minimal-image relative positions ``[prey - self, other - self]``.  Action space: :class:`Disc`,
-the disc ``|a| <= max_move`` of §3.1, whose ``sample()`` gives only valid actions.
+Ishii (2002)) with standard Gymnasium spaces, so that PettingZoo's own API tests pass and the
+usual tools can drive it: SuperSuit's wrappers and vector environments, Gymnasium's flattening
+utilities, ``render_mode="rgb_array"`` frames for video.
+
+* **Agents** ``chaser_0`` (the paper's chaser A) and ``chaser_1`` (chaser B), PettingZoo's
+  ``<descriptor>_<number>`` form; :data:`CHASER_OF` maps them to ``"A"``/``"B"`` and
+  :data:`PACKAGE_AGENT` to the names :class:`chasebook.ChaseEnv` uses (``chaser_A``/``chaser_B``).
+* **Observation space** ``Box(-L/2, L/2, (4,), float64)``: the minimal-image relative positions
+  ``[prey - self, other - self]`` of §3.1.
+* **Action space** ``Box(-max_move, max_move, (2,), float64)`` by default, a square around the
+  disc ``|a| <= max_move`` of §3.1, which stays the rule of the task; ``action_space="disc"``
+  gives :class:`Disc` instead, whose ``sample()`` draws uniformly in the disc.
+* **An action outside the disc** (``|a| > max_move``, e.g. a corner of the Box) is handled as
+  ``out_of_disc`` says, never silently: ``"error"`` (the default, as everywhere in the package)
+  raises ``ValueError`` naming the agent; ``"project"`` scales it back onto the rim,
+  ``a * max_move / |a|``, and reports it in ``infos[agent]["projected"]`` (this step) and
+  ``infos[agent]["projections"]`` (this episode so far).  A non-finite action or one of the
+  wrong shape is always an error.
+
+:class:`Disc` is registered with Gymnasium's ``flatten``/``unflatten``/``flatdim``/
+``flatten_space`` (it flattens to ``Box(-r, r, (2,))``) and with the vector utilities
+``batch_space``/``iterate``/``concatenate``/``create_empty_array``, so SuperSuit's vector
+environments accept it too.
 
 References
 ----------
@@ -14,7 +33,8 @@ a continuous world. *Artificial Life and Robotics* 5, 202-206.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
+from copy import deepcopy
 from typing import Any
 
 import numpy as np
@@ -22,6 +42,8 @@ import numpy as np
 try:
     import gymnasium
     from gymnasium import spaces
+    from gymnasium.spaces import utils as space_utils
+    from gymnasium.vector import utils as vector_utils
     from pettingzoo import ParallelEnv
 except ImportError as exc:  # pragma: no cover - exercised only without the extra
     raise ImportError("chasebook.pettingzoo_env needs PettingZoo and Gymnasium: "
@@ -30,49 +52,79 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
 from chasebook.chase import (ACTION_TOLERANCE, AGENTS, ChaseEnv, uniform_disc_from_uniforms,
                              vector_norm)
 from chasebook.config import ChaseConfig
+from chasebook.render import EpisodeFrames, HumanWindow
 
-__all__ = ["Disc", "ChaseParallelEnv"]
+__all__ = ["Disc", "ChaseParallelEnv", "AGENT_NAMES", "CHASER_OF", "PACKAGE_AGENT",
+           "OUT_OF_DISC", "ACTION_SPACES", "action_in_disc"]
+
+AGENT_NAMES: tuple[str, str] = ("chaser_0", "chaser_1")
+"""PettingZoo names of the two chasers: ``chaser_0`` is A, ``chaser_1`` is B"""
+
+CHASER_OF: dict[str, str] = {"chaser_0": "A", "chaser_1": "B"}
+"""which of the paper's chasers each PettingZoo agent is"""
+
+PACKAGE_AGENT: dict[str, str] = dict(zip(AGENT_NAMES, AGENTS))
+"""the name of each PettingZoo agent in :class:`chasebook.ChaseEnv` (``chaser_A``/``chaser_B``)"""
+
+OUT_OF_DISC: tuple[str, ...] = ("error", "project")
+"""what an action with ``|a| > max_move`` does: raise ``ValueError``, or be scaled onto the rim"""
+
+ACTION_SPACES: tuple[str, ...] = ("box", "disc")
+"""the action spaces on offer: Gymnasium's ``Box`` around the disc, or :class:`Disc`"""
 
 
+# --------------------------------------------------------------------------------- Disc
 class Disc(gymnasium.spaces.Space[np.ndarray]):
     """The action set of §3.1 of Tamakoshi & Ishii (2002): 2-D vectors with ``|a| <= radius``.
 
     ``sample()`` draws uniformly in the disc from the space's own ``np_random`` (seeded with
     :meth:`seed`), so every sample is a valid action; a ``Box`` would sample its corners too.
+    Gymnasium's flattening utilities treat it as ``Box(-radius, radius, (2,), float64)``.
 
     Parameters
     ----------
     radius : float
-        Radius of the disc (``max_move``).
+        Radius of the disc (``max_move``), finite and positive.
     seed : int or numpy.random.Generator, optional
         Seed of the space's generator.
     """
 
     def __init__(self, radius: float = 1.0, seed: int | np.random.Generator | None = None):
-        if not radius > 0:
-            raise ValueError(f"Disc radius must be positive, got {radius!r}")
+        if isinstance(radius, bool) or not isinstance(radius, (int, float, np.integer,
+                                                               np.floating)):
+            raise TypeError(f"Disc radius must be a real number, got {type(radius).__name__}")
+        if not (np.isfinite(radius) and radius > 0):
+            raise ValueError(f"Disc radius must be finite and positive, got {radius!r}")
         self.radius = float(radius)
         super().__init__(shape=(2,), dtype=np.float64, seed=seed)
 
     @property
     def is_np_flattenable(self) -> bool:
-        """Not registered with Gymnasium's flatten utilities."""
-        return False
+        """Flattens to ``Box(-radius, radius, (2,), float64)`` (registered below)."""
+        return True
 
     def sample(self, mask: Any = None, probability: Any = None) -> np.ndarray:
         """A point uniform in the disc, float64 ``(2,)``; masks are not supported."""
         if mask is not None or probability is not None:
-            raise ValueError("Disc.sample() does not support masks")
+            raise ValueError("Disc.sample() does not support masks or probabilities")
         u = self.np_random.random(2)
         return uniform_disc_from_uniforms(u[0], u[1], self.radius)
 
     def contains(self, x: Any) -> bool:
-        """Whether ``x`` is a finite float array of shape ``(2,)`` with ``|x| <= radius``."""
+        """Whether ``x`` is an action of the disc: a real-valued (bool, integer or float)
+        array or sequence of shape ``(2,)``, finite, with ``|x| <= radius`` (up to
+        :data:`chasebook.chase.ACTION_TOLERANCE`).  Strings, complex numbers and objects are
+        not actions, even when NumPy could convert them."""
+        if isinstance(x, (str, bytes)):
+            return False
         try:
-            a = np.asarray(x, dtype=np.float64)
+            a = np.asarray(x)
         except (TypeError, ValueError):
             return False
-        return bool(a.shape == (2,) and np.all(np.isfinite(a))
+        if a.shape != (2,) or a.dtype.kind not in "biuf":
+            return False
+        a = a.astype(np.float64)
+        return bool(np.all(np.isfinite(a))
                     and vector_norm(a) <= self.radius + ACTION_TOLERANCE)
 
     def __repr__(self) -> str:
@@ -81,13 +133,116 @@ class Disc(gymnasium.spaces.Space[np.ndarray]):
     def __eq__(self, other: Any) -> bool:
         return isinstance(other, Disc) and other.radius == self.radius
 
+    def __hash__(self) -> int:
+        return hash(("Disc", self.radius))
+
     def to_jsonable(self, sample_n: Any) -> list[list[float]]:
         return [np.asarray(sample, dtype=np.float64).tolist() for sample in sample_n]
 
     def from_jsonable(self, sample_n: list[Any]) -> list[np.ndarray]:
         return [np.asarray(sample, dtype=np.float64) for sample in sample_n]
 
+    def as_box(self) -> spaces.Box:
+        """The bounding ``Box(-radius, radius, (2,), float64)`` (what it flattens to)."""
+        return spaces.Box(-self.radius, self.radius, shape=(2,), dtype=np.float64)
 
+
+# Gymnasium's flattening utilities: a Disc is a 2-vector of float64, bounded by its radius
+@space_utils.flatdim.register(Disc)
+def _flatdim_disc(space: Disc) -> int:
+    return 2
+
+
+@space_utils.flatten.register(Disc)
+def _flatten_disc(space: Disc, x: Any) -> np.ndarray:
+    return np.asarray(x, dtype=np.float64).flatten()
+
+
+@space_utils.unflatten.register(Disc)
+def _unflatten_disc(space: Disc, x: Any) -> np.ndarray:
+    return np.asarray(x, dtype=np.float64).reshape(2)
+
+
+@space_utils.flatten_space.register(Disc)
+def _flatten_space_disc(space: Disc) -> spaces.Box:
+    return space.as_box()
+
+
+@space_utils.is_space_dtype_shape_equiv.register(Disc)
+def _equiv_disc(space_1: Disc, space_2: Any) -> bool:
+    return isinstance(space_2, Disc) and space_1.shape == space_2.shape
+
+
+# Gymnasium's vector utilities (used by SuperSuit's vector environments): a batch of n discs
+# is stored as an (n, 2) float64 array
+@vector_utils.batch_space.register(Disc)
+def _batch_space_disc(space: Disc, n: int = 1) -> spaces.Box:
+    return spaces.Box(-space.radius, space.radius, shape=(n, 2), dtype=np.float64,
+                      seed=deepcopy(space.np_random))
+
+
+@vector_utils.iterate.register(Disc)
+def _iterate_disc(space: Disc, items: Any) -> Iterable[Any]:
+    try:
+        return iter(items)
+    except TypeError as exc:
+        raise TypeError(f"Unable to iterate over the following elements: {items}") from exc
+
+
+@vector_utils.concatenate.register(Disc)
+def _concatenate_disc(space: Disc, items: Iterable[Any], out: np.ndarray) -> np.ndarray:
+    return np.stack([np.asarray(item, dtype=np.float64) for item in items], axis=0, out=out)
+
+
+@vector_utils.create_empty_array.register(Disc)
+def _create_empty_array_disc(space: Disc, n: int = 1, fn: Any = np.zeros) -> np.ndarray:
+    return fn((n, 2), dtype=np.float64)
+
+
+# ------------------------------------------------------------------------------ actions
+def action_in_disc(action: Any, agent: str, max_move: float, out_of_disc: str
+                   ) -> tuple[np.ndarray, bool]:
+    """Check one action and apply the ``out_of_disc`` rule.
+
+    Parameters
+    ----------
+    action : array_like (2,)
+    agent : str
+        Named in error messages.
+    max_move : float
+        Radius of the disc of allowed actions.
+    out_of_disc : {"error", "project"}
+
+    Returns
+    -------
+    (action, projected) : (numpy.ndarray (2,) float64, bool)
+        The action to take (a fresh array) and whether it was projected onto the rim.
+
+    Raises
+    ------
+    ValueError
+        Not a numeric array of shape ``(2,)``, not finite, or ``|a| > max_move`` under
+        ``"error"``.
+    """
+    try:
+        a = np.array(action, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"action for {agent} is not a numeric array: {exc}") from None
+    if a.shape != (2,):
+        raise ValueError(f"action for {agent} must have shape (2,), got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"action for {agent} must be finite, got {a.tolist()}")
+    length = float(vector_norm(a))
+    if length <= max_move + ACTION_TOLERANCE:
+        return a, False
+    if out_of_disc == "error":
+        raise ValueError(f"action for {agent} has length |a| = {length:.12g} > max_move = "
+                         f"{max_move:g} (§3.1: |a| <= 1); pass out_of_disc='project' to scale "
+                         f"such actions onto the rim instead")
+    return a * (max_move / length), True
+
+
+# -------------------------------------------------------------------------- environment
 class ChaseParallelEnv(ParallelEnv):
     """PettingZoo parallel environment of the chase task (wraps :class:`ChaseEnv`).
 
@@ -97,60 +252,144 @@ class ChaseParallelEnv(ParallelEnv):
         Task parameters; ``ChaseConfig()`` if omitted.
     seed : int, optional
         Seed of the wrapped environment's generator.
-    render_mode : {None, "ansi"}, optional
+    render_mode : {None, "ansi", "rgb_array", "human"}, optional
+        ``"ansi"``: :meth:`render` returns a line of text; ``"rgb_array"``: an
+        ``(frame_size, frame_size, 3)`` uint8 frame (:class:`chasebook.render.FrameRenderer`);
+        ``"human"``: the frame is shown in a matplotlib window after every reset and step.
+    action_space : {"box", "disc"}
+        ``Box(-max_move, max_move, (2,))`` (the default) or :class:`Disc`.
+    out_of_disc : {"error", "project"}
+        What an action with ``|a| > max_move`` does (see the module notes); ``"error"`` by
+        default.
+    frame_size : int
+        Side of the rendered frames in pixels.
 
     Notes
     -----
-    Unlike :class:`ChaseEnv`, ``agents`` is emptied when an episode ends, as PettingZoo expects.
-    ``reset(options=...)`` forwards only the ``"positions"`` key and ignores any other (the API
-    test passes arbitrary options); :class:`ChaseEnv` itself rejects unknown keys.
+    ``chaser_0`` is the paper's chaser A and ``chaser_1`` chaser B (:data:`CHASER_OF`).  The
+    random stream, the order of events in a step and the rewards are those of :class:`ChaseEnv`
+    (the same seed gives the same episode).  Unlike :class:`ChaseEnv`, ``agents`` is emptied
+    when an episode ends, as PettingZoo expects.  ``reset(options=...)`` forwards only the
+    ``"positions"`` key and ignores any other (PettingZoo's API test passes arbitrary options);
+    :class:`ChaseEnv` itself rejects unknown keys.  Infos carry the keys of :class:`ChaseEnv`'s
+    infos plus ``projected`` and ``projections``.
     """
 
-    metadata = {"name": "chase_v0", "render_modes": ["ansi"], "is_parallelizable": True}
+    metadata = {"name": "chase_v1", "render_modes": ["ansi", "rgb_array", "human"],
+                "render_fps": 10, "is_parallelizable": True}
 
     def __init__(self, config: ChaseConfig | None = None, seed: Any = None,
-                 render_mode: str | None = None) -> None:
-        self.chase_env = ChaseEnv(config, seed=seed, render_mode=render_mode)
+                 render_mode: str | None = None, *, action_space: str = "box",
+                 out_of_disc: str = "error", frame_size: int | None = None) -> None:
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode must be None or one of "
+                             f"{self.metadata['render_modes']}, got {render_mode!r}")
+        if action_space not in ACTION_SPACES:
+            raise ValueError(f"action_space must be one of {list(ACTION_SPACES)}, "
+                             f"got {action_space!r}")
+        if out_of_disc not in OUT_OF_DISC:
+            raise ValueError(f"out_of_disc must be one of {list(OUT_OF_DISC)}, "
+                             f"got {out_of_disc!r}")
+        self.chase_env = ChaseEnv(config, seed=seed,
+                                  render_mode="ansi" if render_mode == "ansi" else None)
         self.config = self.chase_env.config
         self.render_mode = render_mode
-        self.possible_agents = list(AGENTS)
+        self.out_of_disc = out_of_disc
+        self.possible_agents = list(AGENT_NAMES)
         self.agents: list[str] = []
         half = 0.5 * self.config.world_size
-        self._observation_spaces = {
-            agent: spaces.Box(-half, half, shape=(4,), dtype=np.float64) for agent in AGENTS}
-        self._action_spaces = {agent: Disc(self.config.max_move) for agent in AGENTS}
-        self.observation_spaces = self._observation_spaces
-        self.action_spaces = self._action_spaces
+        m = self.config.max_move
+        self.observation_spaces = {
+            agent: spaces.Box(-half, half, shape=(4,), dtype=np.float64) for agent in AGENT_NAMES}
+        if action_space == "box":
+            self.action_spaces = {agent: spaces.Box(-m, m, shape=(2,), dtype=np.float64)
+                                  for agent in AGENT_NAMES}
+        else:
+            self.action_spaces = {agent: Disc(m) for agent in AGENT_NAMES}
         self.state_space = spaces.Box(0.0, self.config.world_size, shape=(3, 2),
                                       dtype=np.float64)
+        self._frames = EpisodeFrames(self.config, frame_size)
+        self._window = None
+        self._projections = dict.fromkeys(AGENT_NAMES, 0)
 
     def observation_space(self, agent: str) -> gymnasium.spaces.Space:
-        return self._observation_spaces[agent]
+        return self.observation_spaces[agent]
 
     def action_space(self, agent: str) -> gymnasium.spaces.Space:
-        return self._action_spaces[agent]
+        return self.action_spaces[agent]
 
+    # --------------------------------------------------------------------------------- API
     def reset(self, seed: int | None = None, options: Mapping[str, Any] | None = None
               ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
         forwarded = None
         if options is not None and "positions" in options:
             forwarded = {"positions": options["positions"]}
         obs, infos = self.chase_env.reset(seed=seed, options=forwarded)
-        self.agents = list(AGENTS)
-        return obs, infos
+        self.agents = list(AGENT_NAMES)
+        self._projections = dict.fromkeys(AGENT_NAMES, 0)
+        self._frames.start(self.chase_env.state())
+        out_infos = {agent: dict(infos[PACKAGE_AGENT[agent]], projected=False, projections=0)
+                     for agent in AGENT_NAMES}
+        if self.render_mode == "human":
+            self.render()
+        return self._renamed(obs), out_infos
 
     def step(self, actions: Mapping[str, Any]):
-        obs, rewards, terminations, truncations, infos = self.chase_env.step(actions)
+        if not isinstance(actions, Mapping):
+            raise TypeError(f"actions must be a dict keyed by agent name {list(AGENT_NAMES)}, "
+                            f"got {type(actions).__name__}")
+        missing = [agent for agent in AGENT_NAMES if agent not in actions]
+        extra = sorted(str(key) for key in actions if key not in AGENT_NAMES)
+        if missing or extra:
+            what = (f"no entry for agent(s) {missing}" if missing
+                    else f"unknown agent key(s) {extra}")
+            raise ValueError(f"actions has {what}; expected exactly the keys "
+                             f"{list(AGENT_NAMES)} (chaser_0 is A, chaser_1 is B)")
+        checked, projected = {}, {}
+        for agent in AGENT_NAMES:
+            checked[PACKAGE_AGENT[agent]], projected[agent] = action_in_disc(
+                actions[agent], agent, self.config.max_move, self.out_of_disc)
+        obs, rewards, terminations, truncations, infos = self.chase_env.step(checked)
+        for agent in AGENT_NAMES:
+            self._projections[agent] += int(projected[agent])
+        self._frames.add(self.chase_env.state(), terminations[AGENTS[0]])
         if self.chase_env.done:
             self.agents = []
-        return obs, rewards, terminations, truncations, infos
+        out_infos = {agent: dict(infos[PACKAGE_AGENT[agent]], projected=projected[agent],
+                                 projections=self._projections[agent])
+                     for agent in AGENT_NAMES}
+        if self.render_mode == "human":
+            self.render()
+        return (self._renamed(obs), self._renamed(rewards), self._renamed(terminations),
+                self._renamed(truncations), out_infos)
 
-    def render(self) -> str | None:
-        return self.chase_env.render()
+    def render(self) -> str | np.ndarray | None:
+        """Text (``"ansi"``), a frame (``"rgb_array"``) or a window update (``"human"``)."""
+        if self.render_mode is None:
+            gymnasium.logger.warn("You are calling render method without specifying any "
+                                  "render mode.")
+            return None
+        if self.render_mode == "ansi":
+            return self.chase_env.render()
+        frame = self._frames.frame()
+        if self.render_mode == "rgb_array":
+            return frame
+        if self._window is None:
+            self._window = HumanWindow(self.metadata["render_fps"])
+        self._window.show(frame)
+        return None
 
     def close(self) -> None:
+        if self._window is not None:
+            self._window.close()
+            self._window = None
+        self._frames.close()
         self.chase_env.close()
 
     def state(self) -> np.ndarray:
         """Positions ``(3, 2)`` of ``[prey, A, B]``."""
         return self.chase_env.state()
+
+    @staticmethod
+    def _renamed(values: Mapping[str, Any]) -> dict[str, Any]:
+        return {agent: values[PACKAGE_AGENT[agent]] for agent in AGENT_NAMES}

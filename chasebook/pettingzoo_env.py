@@ -142,6 +142,17 @@ class Disc(gymnasium.spaces.Space[np.ndarray]):
     def from_jsonable(self, sample_n: list[Any]) -> list[np.ndarray]:
         return [np.asarray(sample, dtype=np.float64) for sample in sample_n]
 
+    @property
+    def low(self) -> np.ndarray:
+        """Lower corner ``(-radius, -radius)`` of the bounding square (what wrappers that clip
+        to ``low``/``high``, such as SuperSuit's ``clip_actions_v0``, read)."""
+        return np.full(2, -self.radius)
+
+    @property
+    def high(self) -> np.ndarray:
+        """Upper corner ``(radius, radius)`` of the bounding square."""
+        return np.full(2, self.radius)
+
     def as_box(self) -> spaces.Box:
         """The bounding ``Box(-radius, radius, (2,), float64)`` (what it flattens to)."""
         return spaces.Box(-self.radius, self.radius, shape=(2,), dtype=np.float64)

@@ -4,6 +4,7 @@ SuperSuit's wrappers and vector environments (optional extra ``chasebook[petting
 from __future__ import annotations
 
 import math
+from pathlib import Path
 import warnings
 
 import matplotlib
@@ -407,3 +408,14 @@ def test_supersuit_vector_env_renders_frames():
                                                            frame_size=64))
     vec.reset(seed=0)
     assert vec.render().shape == (64, 64, 3)
+
+
+def test_readme_example_runs(tmp_path, monkeypatch):
+    # the README's "use the environment elsewhere" example, as a reader would paste it
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    start = readme.index("import supersuit as ss")
+    block = readme[readme.rindex("```python\n", 0, start) + len("```python\n"):
+                   readme.index("```", start)]
+    monkeypatch.chdir(tmp_path)
+    exec(compile(block, "README.md", "exec"), {})
+    assert (tmp_path / "heuristic.gif").stat().st_size > 0

@@ -335,9 +335,11 @@ class HumanWindow:
         frame = np.asarray(frame)
         if self.figure is None or not plt.fignum_exists(self.figure.number):
             height, width = frame.shape[:2]
-            self.figure = plt.figure("chasebook", figsize=(width / FRAME_DPI,
-                                                           height / FRAME_DPI),
+            self.figure = plt.figure(figsize=(width / FRAME_DPI, height / FRAME_DPI),
                                      dpi=FRAME_DPI)
+            manager = self.figure.canvas.manager
+            if manager is not None:
+                manager.set_window_title("chasebook")
             ax = self.figure.add_axes((0.0, 0.0, 1.0, 1.0))
             ax.set_axis_off()
             self.image = ax.imshow(frame, interpolation="nearest")

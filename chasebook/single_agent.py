@@ -211,9 +211,10 @@ class ChaseSingleAgentEnv(gymnasium.Env):
 
 
 ENV_ID = "chasebook/Chase-v0"
-"""Gymnasium id of :class:`ChaseSingleAgentEnv`: ``gymnasium.make(ENV_ID, partner="random")``
-(registered when this module is imported; the environment truncates itself at
-``config.max_steps``, so no ``TimeLimit`` is added)"""
+"""Gymnasium id of :class:`ChaseSingleAgentEnv`, registered when this module is imported:
+``gymnasium.make("chasebook.single_agent:chasebook/Chase-v0", partner="random")`` imports it
+and makes the environment (it truncates itself at ``config.max_steps``, so no ``TimeLimit`` is
+added)"""
 
 if ENV_ID not in gymnasium.registry:
     gymnasium.register(ENV_ID, entry_point=ChaseSingleAgentEnv, disable_env_checker=False)

@@ -235,3 +235,15 @@ def test_record_episode_writes_an_mp4(tmp_path):
     rec = record_episode(tmp_path / "episode.mp4", "heuristic", CONFIG, seed=1, max_steps=4,
                          size=64)
     assert rec.path.stat().st_size > 0
+
+
+def test_two_windows_are_two_figures(monkeypatch):
+    monkeypatch.setattr(plt, "pause", lambda interval: None)
+    frame = render_frame(WRAP_POSITIONS, CONFIG, size=64)
+    first, second = HumanWindow(), HumanWindow()
+    first.show(frame)
+    second.show(frame[::-1])
+    assert first.figure is not second.figure
+    assert np.array_equal(np.asarray(first.image.get_array()), frame)
+    first.close()
+    second.close()

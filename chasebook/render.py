@@ -41,9 +41,10 @@ from chasebook.config import ChaseConfig
 from chasebook.plotting import AGENT_STYLE
 
 __all__ = [
-    "FRAME_SIZE", "FRAME_DPI", "BACKGROUND_COLOR", "ZONE_COLOR", "FRAME_MARKER_SIZE",
-    "TRAIL_STEPS", "FrameRenderer", "render_frame", "EpisodeFrames", "HumanWindow", "Recording", "record_episode",
-    "write_video", "video_writer_available",
+    "FRAME_SIZE", "FRAME_DPI", "BACKGROUND_COLOR", "ZONE_COLOR", "ZONE_EDGE_COLOR",
+    "FRAME_MARKER_SIZE", "TRAIL_STEPS",
+    "FrameRenderer", "render_frame", "EpisodeFrames", "HumanWindow",
+    "Recording", "record_episode", "write_video", "video_writer_available",
 ]
 
 FRAME_SIZE = 400

@@ -22,7 +22,8 @@ ss = pytest.importorskip("supersuit", reason="needs the pettingzoo extra (SuperS
 import matplotlib.pyplot as plt  # noqa: E402
 from gymnasium import spaces  # noqa: E402
 from gymnasium.spaces.utils import flatdim, flatten, flatten_space, unflatten  # noqa: E402
-from gymnasium.vector.utils import batch_space, concatenate, create_empty_array, iterate  # noqa: E402
+from gymnasium.vector.utils import (batch_space, concatenate, create_empty_array,  # noqa: E402
+                                    iterate)
 from pettingzoo.test import (api_test, parallel_api_test, parallel_seed_test,  # noqa: E402
                              render_test)
 from pettingzoo.utils.conversions import parallel_to_aec  # noqa: E402

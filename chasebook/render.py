@@ -1,16 +1,19 @@
 """Frames of the chase task for video: ``rgb_array`` images, a live window, GIF and MP4 files.
 
 The environments' ``render_mode="rgb_array"`` (:class:`chasebook.pettingzoo_env.ChaseParallelEnv`,
-:class:`chasebook.single_agent.ChaseSingleAgentEnv`) returns the image that
+:class:`chasebook.gym_env.ChaseSingleAgentEnv`) returns the image that
 :class:`FrameRenderer` draws: the ``L x L`` torus of §3.1 of Tamakoshi & Ishii (2002), seen from
 above, with the prey, the two chasers and the prey's capture zone (the unit circle of §3.2) in
-the colours and markers of the book's chase figures (:data:`chasebook.plotting.AGENT_STYLE`).
+the colours and markers of the book's chase figures (:data:`FRAME_STYLE`).
 
 The frame is drawn with matplotlib's Agg canvas on an axes that fills the whole image, so a
 position maps to a known pixel (:meth:`FrameRenderer.pixel`): the world ``[0, L)^2`` fills the
 ``size x size`` image with ``x`` to the right and ``y`` up.  The world wraps around: anything
 within reach of an edge (the capture zone, a marker, a trail) is drawn on both sides, as on the
 torus itself.
+
+matplotlib is imported inside the functions that draw, so importing the environments costs
+nothing until a frame is asked for.
 
 :func:`record_episode` plays one episode and writes it as an animated GIF (matplotlib's
 ``PillowWriter``) or MP4 (``FFMpegWriter``, when ``ffmpeg`` is installed); :func:`write_video`
@@ -30,19 +33,14 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
-from matplotlib.patches import Arc, Circle
 
 from chasebook.baselines import heuristic_policy, random_policy
 from chasebook.chase import AGENTS, CHASER_A, CHASER_B, PREY, ChaseEnv, minimal_image
 from chasebook.config import ChaseConfig
-from chasebook.plotting import AGENT_STYLE
 
 __all__ = [
     "FRAME_SIZE", "FRAME_DPI", "BACKGROUND_COLOR", "ZONE_COLOR", "ZONE_EDGE_COLOR",
-    "FRAME_MARKER_SIZE", "TRAIL_STEPS",
+    "FRAME_STYLE", "TRAIL_STEPS",
     "FrameRenderer", "render_frame", "EpisodeFrames", "HumanWindow",
     "Recording", "record_episode", "write_video", "video_writer_available",
 ]
@@ -62,8 +60,15 @@ ZONE_COLOR = "#e3e3e3"
 ZONE_EDGE_COLOR = "0.45"
 """dashed outline of the capture zone, as in the book's trajectory figures"""
 
-FRAME_MARKER_SIZE: dict[int, float] = {PREY: 9.0, CHASER_A: 10.0, CHASER_B: 11.0}
-"""marker size in points of each agent row in a frame (at 400 px, 1 world unit ~ 57 px)"""
+FRAME_STYLE: dict[int, dict] = {
+    PREY: dict(color="0.1", marker="o", ms=9.0, lw=0.9),
+    CHASER_A: dict(color="C0", marker="s", ms=10.0, lw=1.9),
+    CHASER_B: dict(color="C3", marker="^", ms=11.0, lw=3.2),
+}
+"""colour, marker, marker size (points) and trail width of each agent row in a frame: the
+colours, markers and line widths of the book's chase figures
+(``chasebook.plotting.AGENT_STYLE``; a test holds the two together), with markers large enough
+for a video (at 400 px one world unit is about 57 px)"""
 
 TRAIL_STEPS = 8
 """steps of recent movement the environments draw behind each agent"""
@@ -128,6 +133,9 @@ class FrameRenderer:
     """
 
     def __init__(self, config: ChaseConfig | None = None, size: int = FRAME_SIZE) -> None:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+
         self.config = ChaseConfig() if config is None else config
         if not isinstance(self.config, ChaseConfig):
             raise TypeError(f"config must be a ChaseConfig, got {type(self.config).__name__}")
@@ -155,7 +163,7 @@ class FrameRenderer:
 
     def marker_radius(self, row: int) -> float:
         """Half the marker size of agent ``row`` in world units."""
-        pixels = FRAME_MARKER_SIZE[row] * FRAME_DPI / 72.0 / 2.0
+        pixels = FRAME_STYLE[row]["ms"] * FRAME_DPI / 72.0 / 2.0
         return pixels * self.config.world_size / self.size
 
     # ----------------------------------------------------------------------------- drawing
@@ -179,6 +187,9 @@ class FrameRenderer:
         -------
         numpy.ndarray, shape (size, size, 3), uint8
         """
+        from matplotlib.lines import Line2D
+        from matplotlib.patches import Arc, Circle
+
         length = self.config.world_size
         p = np.mod(_check_frame_positions(positions), length)
         for artist in self._artists:
@@ -192,11 +203,11 @@ class FrameRenderer:
         if trails is not None:
             self._draw_trails(trails, p)
         for row in _ROWS:
-            style = AGENT_STYLE[row]
+            style = FRAME_STYLE[row]
             copies = _copies(p[row], self.marker_radius(row), length)
             self._add(Line2D(copies[:, 0], copies[:, 1], ls="none", marker=style["marker"],
-                             ms=FRAME_MARKER_SIZE[row], color=style["color"],
-                             mec=style["color"], zorder=5 + (row == PREY)))
+                             ms=style["ms"], color=style["color"], mec=style["color"],
+                             zorder=5 + (row == PREY)))
         if captured:
             for c in _copies(p[PREY], 0.3, length):
                 for theta1, theta2 in ((115, 245), (-65, 65)):
@@ -210,13 +221,12 @@ class FrameRenderer:
         return np.asarray(self.canvas.buffer_rgba())[..., :3].copy()
 
     def _add(self, artist: Any) -> None:
-        if isinstance(artist, Line2D):
-            self.axes.add_line(artist)
-        else:
-            self.axes.add_patch(artist)
+        self.axes.add_artist(artist)
         self._artists.append(artist)
 
     def _draw_trails(self, trails: Any, positions: np.ndarray) -> None:
+        from matplotlib.lines import Line2D
+
         length = self.config.world_size
         t = np.asarray(trails, dtype=np.float64)
         if t.ndim != 3 or t.shape[1:] != (3, 2) or not np.all(np.isfinite(t)):
@@ -224,7 +234,7 @@ class FrameRenderer:
                              f"got shape {t.shape}")
         track = np.concatenate([t, positions[None]])
         for row in _ROWS:
-            style = AGENT_STYLE[row]
+            style = FRAME_STYLE[row]
             # unwrapped path: each move the minimal image of the difference
             moves = minimal_image(np.diff(track[:, row], axis=0), length)
             path = track[-1, row] - np.concatenate([np.cumsum(moves[::-1], axis=0)[::-1],
@@ -389,6 +399,8 @@ def write_video(frames: Sequence[np.ndarray], path: str | os.PathLike, fps: floa
         ``.mp4`` without ``ffmpeg`` on the PATH.
     """
     from matplotlib import animation
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
     path = Path(path)
     suffix = path.suffix.lower()

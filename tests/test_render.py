@@ -17,8 +17,9 @@ from PIL import Image  # noqa: E402
 from chasebook.chase import CHASER_A, CHASER_B, PREY, ChaseEnv  # noqa: E402
 from chasebook.config import ChaseConfig  # noqa: E402
 from chasebook.plotting import AGENT_STYLE  # noqa: E402
-from chasebook.render import (BACKGROUND_COLOR, FRAME_SIZE, ZONE_COLOR, FrameRenderer,  # noqa: E402
-                              HumanWindow, record_episode, render_frame, write_video)
+from chasebook.render import (BACKGROUND_COLOR, FRAME_SIZE, FRAME_STYLE, ZONE_COLOR,  # noqa: E402
+                              FrameRenderer, HumanWindow, record_episode, render_frame,
+                              write_video)
 
 CONFIG = ChaseConfig()          # L = 7, capture radius 1
 L = CONFIG.world_size
@@ -55,6 +56,12 @@ WRAP_POSITIONS = np.array([[0.15, 3.5], [6.97, 5.5], [3.5, 0.04]])
 @pytest.fixture(scope="module")
 def wrap_frame() -> np.ndarray:
     return render_frame(WRAP_POSITIONS, CONFIG)
+
+
+def test_frames_use_the_style_of_the_book_figures():
+    for row in (PREY, CHASER_A, CHASER_B):
+        for key in ("color", "marker", "lw"):
+            assert FRAME_STYLE[row][key] == AGENT_STYLE[row][key], (row, key)
 
 
 def test_frame_shape_and_type(wrap_frame):

@@ -24,7 +24,7 @@ try:
     import gymnasium
     from gymnasium import spaces
 except ImportError as exc:  # pragma: no cover - exercised only without the extra
-    raise ImportError("chasebook.single_agent needs Gymnasium: "
+    raise ImportError("chasebook.gym_env needs Gymnasium: "
                       "pip install chasebook[pettingzoo]") from exc
 
 from chasebook.baselines import heuristic_policy, random_policy
@@ -212,7 +212,7 @@ class ChaseSingleAgentEnv(gymnasium.Env):
 
 ENV_ID = "chasebook/Chase-v0"
 """Gymnasium id of :class:`ChaseSingleAgentEnv`, registered when this module is imported:
-``gymnasium.make("chasebook.single_agent:chasebook/Chase-v0", partner="random")`` imports it
+``gymnasium.make("chasebook.gym_env:chasebook/Chase-v0", partner="random")`` imports it
 and makes the environment (it truncates itself at ``config.max_steps``, so no ``TimeLimit`` is
 added)"""
 

@@ -24,7 +24,7 @@ from chasebook.chase import ChaseEnv  # noqa: E402
 from chasebook.config import ChaseConfig  # noqa: E402
 from chasebook.pettingzoo_env import Disc  # noqa: E402
 from chasebook.qlearning import QAgent  # noqa: E402
-from chasebook.single_agent import ENV_ID, ChaseSingleAgentEnv  # noqa: E402
+from chasebook.gym_env import ENV_ID, ChaseSingleAgentEnv  # noqa: E402
 
 SHORT = ChaseConfig(max_steps=60)
 

@@ -10,6 +10,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
 from matplotlib import animation  # noqa: E402
 from matplotlib.colors import to_rgb  # noqa: E402
 from PIL import Image  # noqa: E402
@@ -254,3 +256,34 @@ def test_two_windows_are_two_figures(monkeypatch):
     assert np.array_equal(np.asarray(first.image.get_array()), frame)
     first.close()
     second.close()
+
+
+coordinate = st.floats(0.0, L, allow_nan=False, exclude_max=True)
+point = st.tuples(coordinate, coordinate)
+
+
+def torus_distance(p, q) -> float:
+    d = np.abs(np.asarray(p) - np.asarray(q))
+    d = np.minimum(d, L - d)
+    return float(np.hypot(*d))
+
+
+@settings(max_examples=30, deadline=None, derandomize=True)
+@given(prey=point, a=point, b=point)
+def test_every_agent_is_at_its_computed_pixel(prey, a, b):
+    renderer = _PROPERTY_RENDERER
+    frame = renderer.render([prey, a, b])
+    # the prey is drawn on top: its pixel always shows it, at an edge or not
+    assert close_to(frame[renderer.pixel(prey)], PREY_RGB)
+    # a chaser shows at its pixel unless an agent drawn above it covers that pixel: at 200 px
+    # the largest marker above B, A's square, reaches 0.34 from its centre (its half-diagonal)
+    if torus_distance(a, prey) > CLEAR:
+        assert close_to(frame[renderer.pixel(a)], A_RGB)
+    if torus_distance(b, prey) > CLEAR and torus_distance(b, a) > CLEAR:
+        assert close_to(frame[renderer.pixel(b)], B_RGB)
+
+
+_PROPERTY_RENDERER = FrameRenderer(CONFIG, 200)
+CLEAR = 0.45
+"""distance (world units) beyond which no marker above covers a chaser's centre pixel"""
+assert CLEAR > 1.05 * np.sqrt(2) * _PROPERTY_RENDERER.marker_radius(CHASER_A) + L / 200

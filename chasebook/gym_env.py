@@ -31,7 +31,7 @@ from chasebook.baselines import heuristic_policy, random_policy
 from chasebook.chase import AGENTS, ChaseEnv
 from chasebook.config import ChaseConfig
 from chasebook.pettingzoo_env import ACTION_SPACES, OUT_OF_DISC, Disc, action_in_disc
-from chasebook.render import EpisodeFrames, HumanWindow
+from chasebook.render import EpisodeFrames, HumanWindow, RenderModes
 
 __all__ = ["ChaseSingleAgentEnv", "PARTNER_POLICIES", "ENV_ID"]
 
@@ -41,7 +41,7 @@ PARTNER_POLICIES: tuple[str, ...] = ("heuristic", "random")
 _INDEX = {"A": 0, "B": 1}
 
 
-class ChaseSingleAgentEnv(gymnasium.Env):
+class ChaseSingleAgentEnv(RenderModes, gymnasium.Env):
     """One chaser learns; the other is part of the environment (a ``gymnasium.Env``).
 
     Parameters
@@ -182,32 +182,6 @@ class ChaseSingleAgentEnv(gymnasium.Env):
         return (obs[self._me].copy(), float(rewards[self._me]), bool(terms[self._me]),
                 bool(truncs[self._me]), info)
 
-    def render(self) -> str | np.ndarray | None:
-        """Text (``"ansi"``), a frame (``"rgb_array"``) or a window update (``"human"``)."""
-        if self.render_mode is None:
-            gymnasium.logger.warn("You are calling render method without specifying any "
-                                  "render mode.")
-            return None
-        if self.render_mode == "ansi":
-            return self.chase_env.render()
-        frame = self._frames.frame()
-        if self.render_mode == "rgb_array":
-            return frame
-        if self._window is None:
-            self._window = HumanWindow(self.metadata["render_fps"])
-        self._window.show(frame)
-        return None
-
-    def close(self) -> None:
-        if self._window is not None:
-            self._window.close()
-            self._window = None
-        self._frames.close()
-        self.chase_env.close()
-
-    def state(self) -> np.ndarray:
-        """Positions ``(3, 2)`` of ``[prey, A, B]``."""
-        return self.chase_env.state()
 
 
 ENV_ID = "chasebook/Chase-v0"

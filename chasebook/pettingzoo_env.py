@@ -52,7 +52,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
 from chasebook.chase import (ACTION_TOLERANCE, AGENTS, ChaseEnv, uniform_disc_from_uniforms,
                              vector_norm)
 from chasebook.config import ChaseConfig
-from chasebook.render import EpisodeFrames, HumanWindow
+from chasebook.render import EpisodeFrames, RenderModes
 
 __all__ = ["Disc", "ChaseParallelEnv", "AGENT_NAMES", "CHASER_OF", "PACKAGE_AGENT",
            "OUT_OF_DISC", "ACTION_SPACES", "action_in_disc"]
@@ -254,7 +254,7 @@ def action_in_disc(action: Any, agent: str, max_move: float, out_of_disc: str
 
 
 # -------------------------------------------------------------------------- environment
-class ChaseParallelEnv(ParallelEnv):
+class ChaseParallelEnv(RenderModes, ParallelEnv):
     """PettingZoo parallel environment of the chase task (wraps :class:`ChaseEnv`).
 
     Parameters
@@ -374,32 +374,6 @@ class ChaseParallelEnv(ParallelEnv):
         return (self._renamed(obs), self._renamed(rewards), self._renamed(terminations),
                 self._renamed(truncations), out_infos)
 
-    def render(self) -> str | np.ndarray | None:
-        """Text (``"ansi"``), a frame (``"rgb_array"``) or a window update (``"human"``)."""
-        if self.render_mode is None:
-            gymnasium.logger.warn("You are calling render method without specifying any "
-                                  "render mode.")
-            return None
-        if self.render_mode == "ansi":
-            return self.chase_env.render()
-        frame = self._frames.frame()
-        if self.render_mode == "rgb_array":
-            return frame
-        if self._window is None:
-            self._window = HumanWindow(self.metadata["render_fps"])
-        self._window.show(frame)
-        return None
-
-    def close(self) -> None:
-        if self._window is not None:
-            self._window.close()
-            self._window = None
-        self._frames.close()
-        self.chase_env.close()
-
-    def state(self) -> np.ndarray:
-        """Positions ``(3, 2)`` of ``[prey, A, B]``."""
-        return self.chase_env.state()
 
     @staticmethod
     def _renamed(values: Mapping[str, Any]) -> dict[str, Any]:

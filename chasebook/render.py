@@ -41,7 +41,7 @@ from chasebook.config import ChaseConfig
 __all__ = [
     "FRAME_SIZE", "FRAME_DPI", "BACKGROUND_COLOR", "ZONE_COLOR", "ZONE_EDGE_COLOR",
     "FRAME_STYLE", "TRAIL_STEPS",
-    "FrameRenderer", "render_frame", "EpisodeFrames", "HumanWindow",
+    "FrameRenderer", "render_frame", "EpisodeFrames", "HumanWindow", "RenderModes",
     "Recording", "record_episode", "write_video", "video_writer_available",
 ]
 
@@ -367,6 +367,44 @@ class HumanWindow:
             plt.close(self.figure)
             self.figure = None
             self.image = None
+
+
+class RenderModes:
+    """``render``, ``close`` and ``state`` of the Gymnasium-style environments over
+    :class:`~chasebook.chase.ChaseEnv` (one copy for the PettingZoo and the single-agent env).
+
+    The environment provides ``render_mode``, ``metadata["render_fps"]``, ``chase_env``,
+    ``_frames`` (an :class:`EpisodeFrames`) and ``_window`` (None until a ``"human"`` render).
+    """
+
+    def render(self) -> str | np.ndarray | None:
+        """Text (``"ansi"``), a frame (``"rgb_array"``) or a window update (``"human"``)."""
+        if self.render_mode is None:
+            import gymnasium
+
+            gymnasium.logger.warn("You are calling render method without specifying any "
+                                  "render mode.")
+            return None
+        if self.render_mode == "ansi":
+            return self.chase_env.render()
+        frame = self._frames.frame()
+        if self.render_mode == "rgb_array":
+            return frame
+        if self._window is None:
+            self._window = HumanWindow(self.metadata["render_fps"])
+        self._window.show(frame)
+        return None
+
+    def close(self) -> None:
+        if self._window is not None:
+            self._window.close()
+            self._window = None
+        self._frames.close()
+        self.chase_env.close()
+
+    def state(self) -> np.ndarray:
+        """Positions ``(3, 2)`` of ``[prey, A, B]``."""
+        return self.chase_env.state()
 
 
 # ---------------------------------------------------------------------------- recording

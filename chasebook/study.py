@@ -76,7 +76,8 @@ def committed_agent_paths(config_name: str = "headline") -> list[Path]:
 def fig7_errors(agents_b, resolution: int = 21) -> dict[str, np.ndarray]:
     """Angle (degrees) between chaser B's greedy move and the paper's direction, per Fig. 6
     situation, for each of ``agents_b`` (one array per situation, in trial order)."""
-    from chasebook.experiments import SITUATIONS, q_snapshots
+    from chasebook.experiments import q_snapshots
+    from chasebook.situations import SITUATIONS
 
     errors = {name: [] for name in SITUATIONS}
     for agent_b in agents_b:

@@ -92,3 +92,37 @@ def test_curves_agree_with_the_tables(map_table):
 def test_headline_is_the_rule_s_choice(cells):
     choice = study.choose_headline(cells, HEADLINE.eta, HEADLINE_GAMMA)
     assert (choice["eta"], choice["gamma"]) == (HEADLINE.eta, HEADLINE_GAMMA)
+
+
+# ------------------------------------------------------- the claims of chapters 6 and 8
+def test_constant_step_collapses_only_when_large(cells):
+    """'With the constant step, no trial collapsed at' the small steps; it collapses at large."""
+    const = cells[cells["gamma"] == 1.0].set_index("eta")
+    assert (const.loc[[0.05, 0.1, 0.2], "collapses"] == 0).all()
+    assert const.loc[0.5, "collapses"] >= 5
+
+
+def test_annealing_is_more_stable_only_at_large_steps(effects):
+    more = effects[effects["stability"] == "more stable"]
+    assert len(more) >= 2
+    assert (more["eta"] >= 0.3).all()
+    assert (effects["stability"] != "less stable").all()
+
+
+def test_annealing_is_worse_only_where_the_constant_step_never_collapsed(cells, effects):
+    worse = effects[effects["performance"] == "worse"]
+    assert len(worse) >= 3
+    const = cells[cells["gamma"] == 1.0].set_index("eta")["collapses"]
+    assert (const.loc[sorted(set(worse["eta"]))] == 0).all()
+    assert (worse["eta"] <= 0.1).all()
+    better = effects[effects["performance"] == "better"]
+    assert len(better) and (better["eta"] >= 0.3).all()
+
+
+def test_low_thresholds_count_window_noise(cells):
+    """Chapter 6: relapses at 1.5x count mostly noise -- the headline cell, with no collapse
+    and every evaluation episode captured, still has many of them."""
+    head = study.cell_of(cells, eta=HEADLINE.eta, gamma=HEADLINE_GAMMA)
+    assert head["collapses"] == 0 and head["capture_rate"] >= 0.99
+    assert head["relapses_1_5x_per_trial"] >= 5
+    assert head["relapses_3x_per_trial"] < head["relapses_1_5x_per_trial"] / 5

@@ -244,6 +244,10 @@ def choose_headline(summary, current_eta: float, current_gamma: float) -> dict:
 RELAPSE_COLUMNS = {"relapses_1_5x": 1.5, "relapses_2x": 2.0, "relapses_3x": 3.0}
 """relapse counts of the tables and their thresholds (times the best window so far)"""
 
+COLLAPSE_LEARNED = 0.5
+"""a trial *learned* when some training window averaged at most this fraction of the cap
+(the sweep's collapse flag uses the same rule)"""
+
 
 def _paired(table, column: str, eta: float, gamma: float, reference_gamma: float,
             seed: int) -> dict:
@@ -273,7 +277,7 @@ def _sign(interval: dict) -> int:
     return 0
 
 
-def annealing_effects(table, seed: int = 0):
+def annealing_effects(table, seed: int = 0, max_steps: int = 200):
     """Each annealed cell of a map table against the constant-eta cell of the same eta_0
     (gamma = 1), paired by seed.
 
@@ -284,9 +288,11 @@ def annealing_effects(table, seed: int = 0):
     ``stability``
         ``"more stable"`` if annealing has fewer collapsed trials (the paired difference's
         interval below 0), or fewer relapses with the interval below 0 at *every* threshold,
-        and neither measure says the opposite; ``"less stable"`` the other way round; else
-        ``"no clear difference"`` (within the noise, a conclusion that flips with the
-        threshold, or the two measures disagreeing);
+        and neither measure says the opposite; ``"less stable"`` the other way round;
+        ``"not comparable"`` when no constant-step trial ever learned (no training window at
+        or below half the cap ``max_steps``: a trial that never learned cannot relapse or
+        collapse); else ``"no clear difference"`` (within the noise, a conclusion that flips
+        with the threshold, or the two measures disagreeing);
     ``performance``
         ``"better"`` / ``"worse"`` if the evaluated steps' interval lies below / above 0
         (fewer / more steps to capture with annealing), else ``"no clear difference"``.
@@ -323,6 +329,11 @@ def annealing_effects(table, seed: int = 0):
             votes = {relapse, _sign(lost)} - {0}
             row["stability"] = ("more stable" if votes == {-1} else
                                 "less stable" if votes == {1} else "no clear difference")
+            # a constant step that never learned has nothing to lose: no relapse, no collapse
+            row["constant_learned"] = int(np.sum(constant["best_window_steps"]
+                                                 <= COLLAPSE_LEARNED * max_steps))
+            if row["constant_learned"] == 0:
+                row["stability"] = "not comparable"
             row["performance"] = {-1: "better", 1: "worse", 0: "no clear difference"}[
                 _sign(steps)]
             rows.append(row)

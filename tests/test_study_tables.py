@@ -50,8 +50,9 @@ def _committed_line(name: str, **values) -> str:
     return lines[1 + index].split(",", 1)[1]
 
 
-REGENERATED = {"eta": 0.3, "gamma": 1.0, "seed": 3}
-"""the trial regenerated from scratch (a cell whose trials learn quickly, so it takes seconds)"""
+REGENERATED = {"eta": 0.1, "gamma": 1.0, "seed": 4}
+"""the trial regenerated from scratch: one of the headline cell, among the cheapest of the map
+(about 21,000 steps in its 1000 episodes), so it takes seconds"""
 
 
 def test_one_committed_trial_regenerates_byte_for_byte(tmp_path):

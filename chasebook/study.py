@@ -187,10 +187,11 @@ def schedule_label(gamma: float) -> str:
     return "constant" if float(gamma) == 1.0 else f"γ = {float(gamma):g}"
 
 
-def map_summary(table, seed: int = 0):
+def map_summary(table, seed: int = 0, max_steps: int = 200):
     """One row per cell of a map table: its axes, ``schedule``, the evaluated steps' mean with
     a 95 % bootstrap interval (:func:`chasebook.sweep.summarize`, seeded), the capture rate,
-    the collapse count and rate, relapses at 1.5x, 2x and 3x (summed over trials and per
+    the collapse count and rate, the number of trials that ever ``learned`` (a training window
+    at or below half the cap ``max_steps``), relapses at 1.5x, 2x and 3x (summed over trials and per
     trial), the final window's mean and its spread across trials."""
     from chasebook.sweep import summarize
 
@@ -199,6 +200,8 @@ def map_summary(table, seed: int = 0):
     out["schedule"] = [schedule_label(g) for g in out["gamma"]]
     out["capture_rate"] = groups["eval_capture_rate"].mean().to_numpy()
     out["collapses"] = groups["collapsed"].sum().astype(int).to_numpy()
+    out["learned"] = groups["best_window_steps"].apply(
+        lambda b: int(np.sum(b <= COLLAPSE_LEARNED * max_steps))).astype(int).to_numpy()
     out["final_mean"] = groups["final_window_steps"].mean().to_numpy()
     for col in ("relapses_1_5x", "relapses_2x", "relapses_3x"):
         out[col] = groups[col].sum().astype(int).to_numpy()

@@ -53,16 +53,18 @@ def plot_annealing_map(summary, *, title: str | None = None) -> Figure:
                        title="evaluated steps, mean [95 % bootstrap interval]")
     etas, gammas, collapses = _grid(summary, "collapses")
     _, _, n = _grid(summary, "n")
+    learned = _grid(summary, "learned")[2] if "learned" in summary else n
     image = ax2.imshow(collapses / n, cmap="Reds", vmin=0, vmax=1, aspect="auto")
     for i in range(len(etas)):
         for j in range(len(gammas)):
             if np.isfinite(collapses[i, j]):
-                ax2.text(j, i, f"{int(collapses[i, j])}/{int(n[i, j])}", ha="center",
+                note = "\nnever learned" if learned[i, j] == 0 else ""
+                ax2.text(j, i, f"{int(collapses[i, j])}/{int(n[i, j])}{note}", ha="center",
                          va="center", fontsize=9,
                          color=_text_colour(image, collapses[i, j] / n[i, j]))
     _schedule_ticks(ax2, gammas)
     _eta_ticks(ax2, etas)
-    ax2.set_title("collapsed trials")
+    ax2.set_title("collapsed trials (had learned, then lost it)")
     for ax in (ax1, ax2):
         ax.tick_params(axis="x", labelsize=8)
     ax1.set_xlabel("schedule of the learning coefficient")
@@ -80,7 +82,7 @@ def plot_relapse_maps(summary, *, title: str | None = None) -> Figure:
     fig = Figure(figsize=(15, 0.5 * len(set(summary["eta"])) + 2.2), layout="constrained")
     for ax, (col, label) in zip(fig.subplots(1, 3), columns.items()):
         plot_sweep_heatmap(summary, "schedule", "eta", value=col, annotate=None, ax=ax,
-                           cmap="Oranges", label="relapses per trial (mean)",
+                           cmap="viridis_r", label="relapses per trial (mean)",
                            title=f"relapses above {label} the best so far")
         ax.tick_params(axis="x", labelsize=7, rotation=20)
         ax.set_xlabel("schedule")

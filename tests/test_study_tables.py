@@ -127,3 +127,27 @@ def test_low_thresholds_count_window_noise(cells):
     assert head["collapses"] == 0 and head["capture_rate"] >= 0.99
     assert head["relapses_1_5x_per_trial"] >= 5
     assert head["relapses_3x_per_trial"] < head["relapses_1_5x_per_trial"] / 5
+
+
+def test_paper_annealing_holds_back_the_printed_configuration(rho_table):
+    """Chapter 6: at rho = 0.1, eta = 0.1 the paper's annealing is what holds learning back."""
+    effects = study.annealing_effects(rho_table)
+    paper = effects[(effects["eta"] == 0.1) & (effects["gamma"] == 0.996)].iloc[0]
+    assert paper["performance"] == "worse" and paper["steps_diff_low"] > 50
+    assert (effects["performance"] != "better").all()
+
+
+def test_verdicts_as_the_book_and_readme_state(map_table, rho_table, cells, effects):
+    """Chapter 8's verdicts (and the README's summary of them)."""
+    from chasebook import load_agents
+    from chasebook.experiments import baselines
+
+    rand, heur = baselines(HEADLINE, 200, 2002)
+    agents_b = [load_agents(p)[0][1] for p in study.committed_agent_paths("headline")]
+    fig7 = study.fig7_counts(study.fig7_errors(agents_b))
+    found = study.verdicts(map_table, cells, study.map_summary(rho_table), effects,
+                           heuristic=heur.mean_steps, random_steps=rand.mean_steps, fig7=fig7,
+                           headline_eta=HEADLINE.eta, headline_gamma=HEADLINE_GAMMA)
+    assert [v["verdict"] for v in found] == ["partly", "reproduced", "partly", "partly"]
+    assert found[0]["headline_ok"] and not found[0]["paper_ok"]
+    assert found[3]["situations_above"] == ["B-2", "B-3"]

@@ -300,7 +300,15 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--batch", default=None, help="seeds of a cell trained together (5)")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     sw.set_defaults(func=cmd_sweep)
+    sw.error = _one_line_error(sw)
     return parser
+
+
+def _one_line_error(parser):
+    """``parser.error`` that prints one line (no usage block) and exits 2."""
+    def error(message):
+        parser.exit(2, f"{parser.prog}: error: {message} (see --help)\n")
+    return error
 
 
 def _option_int(option: str, text, lowest: int):
@@ -333,6 +341,9 @@ def _non_negative(text: str) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
+    words = sys.argv[1:] if argv is None else list(argv)
+    if words[:1] == ["sweep"]:            # chasebook sweep reports every error in one line
+        parser.error = _one_line_error(parser)
     args = parser.parse_args(argv)
     try:
         return args.func(args)

@@ -385,6 +385,18 @@ def test_cli_sweep_end_to_end(tmp_path, capsys):
     assert np.array_equal(table["eval_mean_steps"], lib["eval_mean_steps"])
 
 
+def test_cli_sweep_parser_errors_are_one_line(capsys):
+    from chasebook.cli import main
+
+    for argv, message in [(["sweep"], "--out"), (["sweep", "--out", "x", "--bogus"], "--bogus"),
+                          (["sweep", "--out", "x", "--config", "other"], "--config")]:
+        with pytest.raises(SystemExit) as exit_info:
+            main(argv)
+        assert exit_info.value.code == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("chasebook") and message in err[0], err
+
+
 @pytest.mark.parametrize("args, message", [
     (["--set", "etaa=0.1"], "no field 'etaa'"),
     (["--set", "eta=2"], "eta must lie in (0, 1]"),

@@ -19,9 +19,11 @@ from typing import Any
 
 import numpy as np
 
+from chasebook._version import __version__
 from chasebook.config import ChaseConfig
 from chasebook.ngnet import NGnet
 from chasebook.qlearning import INPUT_DIM, QAgent
+from chasebook.training import TrainResult
 
 __all__ = ["save_agents", "load_agents", "save_result", "load_result", "FORMAT_VERSION"]
 
@@ -32,8 +34,6 @@ _RESULT_ARRAYS = ("steps", "captured", "eta", "returns", "mean_abs_td", "alpha_f
 
 
 def _write(path, kind: str, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> Path:
-    from chasebook import __version__
-
     path = Path(path)
     document = {"kind": kind, "format": FORMAT_VERSION, "chasebook": __version__, **meta}
     payload = dict(arrays)
@@ -140,8 +140,6 @@ def save_result(path, result) -> Path:
 
 def load_result(path):
     """Load a :class:`chasebook.training.TrainResult` written by :func:`save_result`."""
-    from chasebook.training import TrainResult
-
     arrays, meta = _read(path, "train_result")
     missing = [name for name in _RESULT_ARRAYS if name not in arrays]
     if missing:

@@ -434,7 +434,7 @@ class SweepStore:
     @staticmethod
     def make_manifest(grid: Grid, seeds, eval_episodes: int, eval_seed: int,
                       window: int) -> dict[str, Any]:
-        from chasebook import __version__
+        from chasebook._version import __version__
 
         body = {"kind": "chasebook-sweep", "format": STORE_FORMAT, "chasebook": __version__,
                 "grid": grid.to_dict(), "cell_hashes": list(grid.hashes),

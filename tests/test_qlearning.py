@@ -81,9 +81,9 @@ def test_one_terminal_update_of_a_two_unit_network_by_hand():
                  for i in range(2)]                                                    # eq. 7
 
     out = agent.update(obs, action, reward, obs, True, eta)
-    assert out["q"] == pytest.approx(q, rel=1e-13)
-    assert out["target"] == target
-    assert int(out["floored"]) == 0
+    assert out.q == pytest.approx(q, rel=1e-13)
+    assert out.target == target
+    assert int(out.floored) == 0
     np.testing.assert_allclose(agent.net.weights[:, 0], new_w, rtol=1e-13)
     np.testing.assert_allclose(agent.net.centres, new_mu, rtol=1e-13, atol=1e-16)
     np.testing.assert_allclose(agent.net.alphas, new_alpha, rtol=1e-13)
@@ -104,9 +104,9 @@ def test_one_bootstrapped_update_of_a_one_unit_network_by_hand():
     out = agent.update([1.0, 2.0, -1.0, 0.5], [0.3, 0.3], reward, [0.5, -2.0, 3.0, 1.0],
                        False, eta)
     target = reward + 0.9 * w
-    assert out["q"] == w
-    assert out["next_value"] == pytest.approx(w, rel=1e-15)
-    assert out["target"] == pytest.approx(target, rel=1e-15)
+    assert out.q == w
+    assert out.next_value == pytest.approx(w, rel=1e-15)
+    assert out.target == pytest.approx(target, rel=1e-15)
     assert agent.net.weights[0, 0] == pytest.approx(w + 0.1 * eta * (target - w), rel=1e-15)
     assert np.array_equal(agent.net.centres, c0) and np.array_equal(agent.net.alphas, a0)
 
@@ -134,15 +134,15 @@ def test_update_of_a_random_network_follows_eq_1_and_eq_8(seed, terminated):
     w0 = agent.net.weights[:, 0].copy()
 
     out = agent.update(obs, action, reward, next_obs, terminated, eta)
-    assert out["q"] == pytest.approx(q_before, rel=1e-13)
+    assert out.q == pytest.approx(q_before, rel=1e-13)
     if terminated:
-        assert out["target"] == reward
+        assert out.target == reward
     else:
-        assert out["next_value"] == next_best          # the same §3.3 search, bitwise
-        assert out["target"] == pytest.approx(reward + agent.config.beta * next_best, rel=1e-14)
-    d = out["q"] + eta * (out["target"] - out["q"])
+        assert out.next_value == next_best          # the same §3.3 search, bitwise
+        assert out.target == pytest.approx(reward + agent.config.beta * next_best, rel=1e-14)
+    d = out.q + eta * (out.target - out.q)
     np.testing.assert_allclose(agent.net.weights[:, 0] - w0,
-                               -agent.config.rho * (out["q"] - d) * n_i, rtol=1e-9, atol=1e-15)
+                               -agent.config.rho * (out.q - d) * n_i, rtol=1e-9, atol=1e-15)
 
 
 def test_update_moves_q_toward_the_target():
@@ -151,7 +151,7 @@ def test_update_moves_q_toward_the_target():
     q0 = float(agent.q_values(obs, action[None])[0])
     out = agent.update(obs, action, 1.0, obs, True, 0.5)
     q1 = float(agent.q_values(obs, action[None])[0])
-    assert abs(q1 - out["target"]) < abs(q0 - out["target"])
+    assert abs(q1 - out.target) < abs(q0 - out.target)
 
 
 # ------------------------------------------------------------------------- greedy action
@@ -184,6 +184,41 @@ def test_greedy_is_the_mesh_search_of_q_values(seed):
     ref = mesh_search(lambda a: agent.q_values(obs, a), agent.mesh)
     assert np.array_equal(action, ref.action)
     assert value == pytest.approx(float(ref.value), rel=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_search_is_greedy_with_the_path_of_the_generic_search(seed):
+    """QAgent.search: the action and value of greedy, and the circle centres and evaluation
+    count of mesh_search on Q(s, .); with another mesh it searches the same Q."""
+    agent = random_agent(seed)
+    obs = np.random.default_rng(seed).uniform(-3.5, 3.5, 4)
+    found = agent.search(obs)
+    action, value = agent.greedy(obs)
+    assert np.array_equal(found.action, action) and float(found.value) == value
+    ref = mesh_search(lambda a: agent.q_values(obs, a), agent.mesh)
+    assert len(found.path) == len(ref.path)
+    for got, want in zip(found.path, ref.path):
+        assert np.array_equal(got, want)
+    assert found.evaluations == ref.evaluations
+    from chasebook.mesh import Mesh
+
+    fine = Mesh(points=21, radii=(0.95, 0.2, 0.05, 0.01, 0.002))
+    ref_fine = mesh_search(lambda a: agent.q_values(obs, a), fine)
+    assert np.array_equal(agent.search(obs, fine).action, ref_fine.action)
+
+
+def test_q_over_disc_is_q_values_inside_and_nan_outside():
+    agent = random_agent(4)
+    obs = np.array([0.5, -1.0, 2.0, 0.3])
+    disc = agent.q_over_disc(obs, resolution=15)
+    assert disc.grid.shape == (15,) and disc.q.shape == (15, 15)
+    xx, yy = np.meshgrid(disc.grid, disc.grid, indexing="ij")
+    inside = xx ** 2 + yy ** 2 <= agent.config.max_move ** 2
+    assert np.isnan(disc.q[~inside]).all() and not np.isnan(disc.q[inside]).any()
+    np.testing.assert_array_equal(
+        disc.q[inside], agent.q_values(obs, np.stack([xx[inside], yy[inside]], axis=-1)))
+    with pytest.raises(ValueError, match="resolution"):
+        agent.q_over_disc(obs, resolution=1)
 
 
 # --------------------------------------------------------------------- initial networks

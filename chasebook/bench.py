@@ -188,30 +188,35 @@ def sweep_benchmark(quick: bool, full: bool, store: str | None) -> int:
     # warm-up: compiled kernels load in this process
     train_batch(base, [0], n_episodes=10)
     rows = []
+    cpu0 = _cpu_seconds()
     start = time.perf_counter()
     steps = 0
     for config in grid.configs:
         for result in train_batch(config, seeds):
             evaluate(result.agents(), 200, 2002, config)
             steps += int(result.steps.sum())
-    direct = time.perf_counter() - start
-    rows.append(("train_batch + evaluate, no store", 1, direct))
+    direct, direct_cpu = time.perf_counter() - start, _cpu_seconds() - cpu0
+    rows.append(("train_batch + evaluate, no store", direct, direct_cpu))
     for workers in sorted({1, 2, cores}):
         with tempfile.TemporaryDirectory() as tmp:
+            cpu0 = _cpu_seconds()
             start = time.perf_counter()
             run_sweep(grid, seeds, store=os.path.join(tmp, "s"), workers=workers)
-            rows.append((f"run_sweep, {workers} worker{'s' if workers > 1 else ''}", workers,
-                         time.perf_counter() - start))
+            rows.append((f"run_sweep, {workers} worker{'s' if workers > 1 else ''}",
+                         time.perf_counter() - start, _cpu_seconds() - cpu0))
     header = (f"{'method':<34}{'wall s':>8}{'trials/min':>12}{'trial-steps/s':>15}"
-              f"{'vs direct':>11}")
+              f"{'vs direct':>11}{'CPU s':>8}{'CPU vs direct':>15}")
     print(header)
     print("-" * len(header))
-    for name, _, wall in rows:
+    for name, wall, cpu in rows:
         print(f"{name:<34}{wall:>8.2f}{n_trials / wall * 60:>12.1f}{steps / wall:>15.0f}"
-              f"{wall / direct:>10.2f}x")
-    print("\n'vs direct' is wall time over the direct one-process loop: above 1 with one "
-          "worker is the store's overhead (files, checksums); with several workers it "
-          "includes starting the processes (each loads the compiled kernels).")
+              f"{wall / direct:>10.2f}x{cpu:>8.1f}{cpu / direct_cpu:>14.2f}x")
+    print("\n'vs direct' compares with the direct one-process loop: the wall time (what a user "
+          "waits; with several workers below 1 is the parallel gain) and the CPU time of the "
+          "process and its workers (load-independent; above 1 is the cost of the store -- "
+          "files, checksums -- and of the executor -- starting processes that load the "
+          "compiled kernels, pickling results).  On a machine shared with other jobs the "
+          "wall times vary from run to run; the CPU times much less.")
 
     # memory: the parent's traced peak does not grow with the number of trials
     tiny = Grid.product(ChaseConfig.headline(n_episodes=10, max_steps=5),

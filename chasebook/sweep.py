@@ -778,6 +778,9 @@ def load_sweep(store):
     manifest = st.read_manifest()
     if manifest is None:
         raise ValueError(f"{st.path}: no sweep manifest (not a sweep store)")
+    if manifest.get("format") != STORE_FORMAT:
+        raise ValueError(f"{st.path}: a sweep store of format {manifest.get('format')!r}; this "
+                         f"chasebook reads format {STORE_FORMAT} (rerun the sweep)")
     grid = Grid.from_dict(manifest["grid"])
     table = _table_from_store(st, grid, manifest["seeds"], manifest["hash"])
     table.attrs.update(expected=len(grid) * len(manifest["seeds"]))
@@ -858,6 +861,8 @@ def summarize(table, measure: str = "eval_mean_steps", *, confidence: float = 0.
 
     if measure not in table.columns:
         raise ValueError(f"the table has no column {measure!r}")
+    if len(table) == 0:
+        raise ValueError("the table has no trials to summarize")
     axes = axis_columns(table)
     rows = []
     for cell, group in table.groupby("cell", sort=True):

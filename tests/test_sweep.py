@@ -356,6 +356,23 @@ def test_summarize_per_cell(reference):
         assert r.final_spread == pytest.approx(np.std(group["final_window_steps"]))
     with pytest.raises(ValueError, match="column"):
         summarize(table, "nope")
+    with pytest.raises(ValueError, match="no trials"):
+        summarize(table.iloc[:0])
+
+
+def test_load_sweep_refuses_a_store_of_another_format(reference, tmp_path):
+    import shutil
+
+    store, _ = reference
+    copy = tmp_path / "old"
+    shutil.copytree(store, copy)
+    manifest = json.loads((copy / "manifest.json").read_text())
+    manifest["format"] = 1
+    (copy / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(ValueError, match="format 1"):
+        load_sweep(copy)
+    with pytest.raises(ValueError, match="no sweep manifest"):
+        load_sweep(tmp_path)
 
 
 # ---------------------------------------------------------------------------------- the CLI

@@ -17,9 +17,13 @@ import dataclasses
 import json
 import math
 from dataclasses import dataclass, field
+from collections.abc import Callable, Mapping
 from typing import Any
 
-__all__ = ["ChaseConfig"]
+import numpy as np
+
+__all__ = ["ChaseConfig", "FIELD_RULES", "Rule", "as_integer", "as_real", "check_config",
+           "check_count", "check_seed", "check_seeds", "check_training_budget"]
 
 
 def _fields_doc(cls):
@@ -150,54 +154,17 @@ class ChaseConfig:
 
     # ------------------------------------------------------------------------------------------
     def __post_init__(self) -> None:
-        positive = ("world_size", "capture_radius", "max_move", "prey_max_move", "init_sigma",
-                    "search_radius", "rho", "alpha_floor")
-        for name in positive:
-            value = getattr(self, name)
-            if not _is_real(value) or not value > 0:
-                raise ValueError(f"ChaseConfig.{name} must be a positive number, got {value!r}")
-        for name in ("n_units", "prey_candidates", "max_steps", "mesh_points", "search_levels",
-                     "n_episodes", "snapshot_every"):
-            value = getattr(self, name)
-            if not isinstance(value, int) or isinstance(value, bool) or value <= 0:
-                raise ValueError(f"ChaseConfig.{name} must be a positive integer, got {value!r}")
-        if self.mesh_points < 3:
-            raise ValueError(f"ChaseConfig.mesh_points must be >= 3 (with 2 points per axis no "
-                             f"mesh point lies inside the circle), got {self.mesh_points!r}")
-        for name in ("eta", "gamma"):
-            value = getattr(self, name)
-            if not _is_real(value) or not 0 < value <= 1:
-                raise ValueError(f"ChaseConfig.{name} must lie in (0, 1], got {value!r}")
-        if not _is_real(self.beta) or not 0 <= self.beta < 1:
-            raise ValueError(f"ChaseConfig.beta must lie in [0, 1), got {self.beta!r}")
-        if not _is_real(self.search_shrink) or not 0 < self.search_shrink < 1:
-            raise ValueError(f"ChaseConfig.search_shrink must lie in (0, 1), "
-                             f"got {self.search_shrink!r}")
-        if not _is_real(self.case1_angle) or not 0 < self.case1_angle <= math.pi:
-            raise ValueError(f"ChaseConfig.case1_angle must lie in (0, pi], "
-                             f"got {self.case1_angle!r}")
-        if not _is_real(self.action_noise) or self.action_noise < 0:
-            raise ValueError(f"ChaseConfig.action_noise must be >= 0, got {self.action_noise!r}")
-        for name in ("reward_neither", "reward_one_in_zone", "reward_case2", "reward_case1",
-                     "reward_capture", "init_weight"):
-            value = getattr(self, name)
-            if not _is_real(value) or not math.isfinite(value):
-                raise ValueError(f"ChaseConfig.{name} must be a finite number, got {value!r}")
-        if self.state_scale is not None and (not _is_real(self.state_scale)
-                                             or not self.state_scale > 0):
-            raise ValueError(f"ChaseConfig.state_scale must be None or a positive number, "
-                             f"got {self.state_scale!r}")
-        if self.init_centres not in ("uniform",):
-            raise ValueError(f"ChaseConfig.init_centres must be 'uniform', "
-                             f"got {self.init_centres!r}")
-        if self.search_radius > self.max_move:
-            raise ValueError(f"ChaseConfig.search_radius ({self.search_radius}) must not exceed "
-                             f"max_move ({self.max_move})")
-        for name in ("case1_symmetric", "bootstrap_truncated", "anneal", "learn_centres",
-                     "learn_alphas"):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"ChaseConfig.{name} must be True or False, "
-                                 f"got {getattr(self, name)!r}")
+        # every field by its rule in FIELD_RULES (numpy scalars become Python numbers, so the
+        # config stays JSON-serialisable), then the rules that tie several fields together
+        for f in dataclasses.fields(self):
+            rule = FIELD_RULES.get(f.name)
+            if rule is None:
+                raise ValueError(f"ChaseConfig.{f.name} has no validation rule in FIELD_RULES")
+            object.__setattr__(self, f.name, rule.check(f"ChaseConfig.{f.name}",
+                                                        getattr(self, f.name)))
+        for check in _CROSS_CHECKS:
+            check(self)
+        check_training_budget(self, self.n_episodes, "ChaseConfig.n_episodes")
 
     # ------------------------------------------------------------------------------------------
     @property
@@ -232,11 +199,22 @@ class ChaseConfig:
         return json.dumps(self.to_dict(), sort_keys=True)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "ChaseConfig":
-        """Rebuild a config from :meth:`to_dict` output; unknown keys raise ``ValueError``."""
-        unknown = set(data) - set(_fields_doc(cls))
+    def from_dict(cls, data: dict[str, Any], *, complete: bool = False) -> "ChaseConfig":
+        """Rebuild a config from :meth:`to_dict` output.
+
+        Unknown keys raise ``ValueError``; so do missing ones if ``complete`` (a saved file must
+        say every value it was made with: a default filled in could differ from the one used).
+        """
+        if not isinstance(data, Mapping):
+            raise ValueError(f"a ChaseConfig is rebuilt from a dict of its fields, got "
+                             f"{type(data).__name__}")
+        names = set(_fields_doc(cls))
+        unknown = set(data) - names
         if unknown:
-            raise ValueError(f"unknown ChaseConfig field(s) {sorted(unknown)}")
+            raise ValueError(f"unknown ChaseConfig field(s) {sorted(map(str, unknown))}")
+        missing = names - set(data)
+        if complete and missing:
+            raise ValueError(f"ChaseConfig field(s) {sorted(missing)} missing")
         return cls(**data)
 
     @classmethod
@@ -269,8 +247,267 @@ its reason measured in the book's chapter *Learning to chase*:
   arms)."""
 
 
-def _is_real(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+# ----------------------------------------------------------------------------- validation
+_INTEGER_TYPES = (int, np.integer)
+_REAL_TYPES = (int, float, np.integer, np.floating)
+_BOOL_TYPES = (bool, np.bool_)
+
+
+def _type_name(value: Any) -> str:
+    return type(value).__name__
+
+
+def as_real(name: str, value: Any) -> float:
+    """``value`` as a Python float if it is a real number (Python or numpy, not a bool), else
+    ``ValueError`` naming ``name``."""
+    if isinstance(value, _BOOL_TYPES) or not isinstance(value, _REAL_TYPES):
+        raise ValueError(f"{name} must be a real number, got {value!r} ({_type_name(value)})")
+    try:
+        return float(value)
+    except OverflowError:
+        raise ValueError(f"{name} = {value!r} is too large for a float") from None
+
+
+def as_integer(name: str, value: Any) -> int:
+    """``value`` as a Python int if it is an integer (Python or numpy, not a bool), else
+    ``ValueError`` naming ``name``."""
+    if isinstance(value, _BOOL_TYPES) or not isinstance(value, _INTEGER_TYPES):
+        raise ValueError(f"{name} must be an integer, got {value!r} ({_type_name(value)})")
+    return int(value)
+
+
+@dataclass(frozen=True)
+class Rule:
+    """What one :class:`ChaseConfig` field accepts.
+
+    ``kind`` is ``"real"`` (a finite number; numpy scalars accepted, stored as float),
+    ``"integer"`` (stored as int), ``"bool"`` or ``"choice"`` (one of ``choices``).  Numbers lie
+    in ``[low, high]`` (an end is excluded if ``low_open`` / ``high_open``; None: no bound);
+    ``reason`` says why the range is what it is and is part of the error message.
+    ``optional`` also accepts None.
+    """
+
+    kind: str
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    high_open: bool = False
+    reason: str = ""
+    choices: tuple[Any, ...] = ()
+    optional: bool = False
+
+    def describe(self) -> str:
+        """The accepted values in words, e.g. ``'a number in (0, 1]'``."""
+        if self.kind == "bool":
+            text = "True or False"
+        elif self.kind == "choice":
+            text = "one of " + ", ".join(repr(c) for c in self.choices)
+        else:
+            noun = "an integer" if self.kind == "integer" else "a finite number"
+            if self.low is None and self.high is None:
+                text = noun
+            elif self.high is None:
+                text = f"{noun} {'>' if self.low_open else '>='} {self.low:g}"
+            elif self.low is None:
+                text = f"{noun} {'<' if self.high_open else '<='} {self.high:g}"
+            else:
+                text = (f"{noun} in {'(' if self.low_open else '['}{self.low:g}, "
+                        f"{self.high:g}{')' if self.high_open else ']'}")
+        return f"None or {text}" if self.optional else text
+
+    def _fail(self, name: str, value: Any) -> ValueError:
+        why = f" ({self.reason})" if self.reason else ""
+        return ValueError(f"{name} must be {self.describe()}, got {value!r}{why}")
+
+    def check(self, name: str, value: Any) -> Any:
+        """The value, normalised to a Python type, or ``ValueError`` naming ``name``."""
+        if value is None and self.optional:
+            return None
+        if self.kind == "bool":
+            if not isinstance(value, _BOOL_TYPES):
+                raise self._fail(name, value)
+            return bool(value)
+        if self.kind == "choice":
+            if not isinstance(value, str) or value not in self.choices:
+                raise self._fail(name, value)
+            return str(value)
+        if isinstance(value, _BOOL_TYPES):
+            raise self._fail(name, value)
+        if self.kind == "integer":
+            if not isinstance(value, _INTEGER_TYPES):
+                raise self._fail(name, value)
+            number: float = int(value)
+        else:
+            if not isinstance(value, _REAL_TYPES):
+                raise self._fail(name, value)
+            try:
+                number = float(value)
+            except OverflowError:
+                raise self._fail(name, value) from None
+            if not math.isfinite(number):
+                raise self._fail(name, value)
+        if self.low is not None and (number < self.low or (self.low_open and number == self.low)):
+            raise self._fail(name, value)
+        if self.high is not None and (number > self.high
+                                      or (self.high_open and number == self.high)):
+            raise self._fail(name, value)
+        return number
+
+
+_REWARD = Rule("real", -1e6, 1e6, reason="Q values reach reward / (1 - beta); the bound keeps "
+                                          "them and their squared errors far from float64 "
+                                          "overflow")
+_FLAG = Rule("bool")
+_LENGTH = Rule("real", 0.0, 1e4, low_open=True,
+               reason="a length in world units; beyond 1e4 the positions and the NGnet's "
+                      "squared distances lose float64 precision or overflow")
+
+FIELD_RULES: dict[str, Rule] = {
+    "world_size": Rule("real", 1e-3, 1e4, reason="positions and their squared distances on the "
+                                                 "torus must stay well inside float64 range"),
+    "capture_radius": _LENGTH,
+    "case1_angle": Rule("real", 0.0, math.pi, low_open=True,
+                        reason="an angle between two directions"),
+    "case1_symmetric": _FLAG,
+    "reward_neither": _REWARD,
+    "reward_one_in_zone": _REWARD,
+    "reward_case2": _REWARD,
+    "reward_case1": _REWARD,
+    "reward_capture": _REWARD,
+    "max_move": Rule("real", 1e-6, 1e4,
+                     reason="below 1e-6 the search meshes are finer than float64 resolves; "
+                            "beyond 1e4 moves and squared distances lose precision"),
+    "action_noise": Rule("real", 0.0, 1e4,
+                         reason="a standard deviation in world units; beyond 1e4 the noisy "
+                                "radius is clipped to 0 or max_move whatever the action"),
+    "prey_max_move": _LENGTH,
+    "prey_candidates": Rule("integer", 1, 1000,
+                            reason="each step draws 1 + 2 * prey_candidates uniforms; more than "
+                                   "1000 candidates only costs time"),
+    "max_steps": Rule("integer", 1, 10 ** 6,
+                      reason="an episode of more than a million steps would run for hours"),
+    "bootstrap_truncated": _FLAG,
+    "eta": Rule("real", 0.0, 1.0, low_open=True,
+                reason="eq. 1 with eta_t in both places is a convex step towards the target"),
+    "beta": Rule("real", 0.0, 1.0, high_open=True,
+                 reason="a discount factor; at 1 the returns of the truncated task diverge"),
+    "gamma": Rule("real", 0.0, 1.0, low_open=True,
+                  reason="the annealing factor of eta_t per episode"),
+    "anneal": _FLAG,
+    "n_units": Rule("integer", 1, 10 ** 4,
+                    reason="memory and time grow with the number of units; 10000 is 200 times "
+                           "the paper's 50"),
+    "rho": Rule("real", 0.0, 100.0, low_open=True,
+                reason="rho scales every gradient step of eqs. 5-7; above 2 a weight step "
+                       "overshoots its target, and far above it the weights overflow"),
+    "init_sigma": Rule("real", 1e-3, 1e3,
+                       reason="alpha = sigma^-2 then lies in [1e-6, 1e6], where the Gaussians' "
+                              "exponents stay inside float64 range"),
+    "init_weight": _REWARD,
+    "init_centres": Rule("choice", choices=("uniform",)),
+    "state_scale": Rule("real", 1e-6, 1e3, optional=True,
+                        reason="the NGnet's inputs are relative positions times this factor; "
+                               "the bounds keep their squared distances inside float64 range"),
+    "alpha_floor": Rule("real", 1e-12, 1e6,
+                        reason="a lower bound on alpha = sigma^-2; the range keeps every unit's "
+                               "exponent inside float64 range"),
+    "learn_centres": _FLAG,
+    "learn_alphas": _FLAG,
+    "search_radius": Rule("real", 0.0, 1e4, low_open=True,
+                          reason="the radius of the first search circle, at most max_move"),
+    "mesh_points": Rule("integer", 3, 101,
+                        reason="with 2 points per axis no mesh point lies inside the circle; "
+                               "101 x 101 candidates per level is already 125 times the "
+                               "default's cost"),
+    "search_shrink": Rule("real", 0.0, 1.0, low_open=True, high_open=True,
+                          reason="the ratio of successive search radii: the circles shrink"),
+    "search_levels": Rule("integer", 1, 64,
+                          reason="the last radius must also stay above "
+                                 "MIN_RELATIVE_SEARCH_RADIUS of the first; more circles only "
+                                 "cost time"),
+    "n_episodes": Rule("integer", 1, 10 ** 7,
+                       reason="ten million episodes of one trial would run for days"),
+    "snapshot_every": Rule("integer", 1, None),
+}
+"""The accepted values of every :class:`ChaseConfig` field (checked on construction).
+
+A new field needs an entry here; construction fails with a message naming a field that has
+none."""
+
+MIN_RELATIVE_SEARCH_RADIUS = 1e-9
+"""The last search radius must be at least this fraction of the first: below it the mesh spacing
+approaches the float64 resolution of an action, and further levels find nothing new."""
+
+MAX_SNAPSHOT_VALUES = 10 ** 7
+"""Upper bound on snapshots x units of one trial: a snapshot keeps 2 agents x 8 float64 numbers
+(centre, alpha, weight) per unit, 128 bytes, so the bound is about 1.3 GB per trial."""
+
+
+def _check_search_radius(config: "ChaseConfig") -> None:
+    if config.search_radius > config.max_move:
+        raise ValueError(f"ChaseConfig.search_radius ({config.search_radius}) must not exceed "
+                         f"max_move ({config.max_move}): a candidate action beyond max_move is "
+                         f"not a legal move")
+
+
+def _check_search_levels(config: "ChaseConfig") -> None:
+    relative = config.search_shrink ** (config.search_levels - 1)
+    if relative < MIN_RELATIVE_SEARCH_RADIUS:
+        raise ValueError(
+            f"ChaseConfig.search_levels = {config.search_levels} with search_shrink = "
+            f"{config.search_shrink:g} makes the last search radius {relative:.3g} times the "
+            f"first, below {MIN_RELATIVE_SEARCH_RADIUS:g}: its mesh would be finer than float64 "
+            f"resolves near |a| = 1 (or underflow to 0); use fewer levels or a larger shrink")
+
+
+_CROSS_CHECKS: tuple[Callable[["ChaseConfig"], None], ...] = (_check_search_radius,
+                                                              _check_search_levels)
+
+
+def check_count(name: str, value: Any, *, low: int = 1, high: int | None = None,
+                reason: str = "") -> int:
+    """An integer argument (Python or numpy, not a bool) in ``[low, high]``, as a Python int.
+
+    Raises ``ValueError`` naming ``name`` otherwise; used for the counts passed to the training
+    and evaluation functions, so that they accept exactly what :class:`ChaseConfig` accepts.
+    """
+    return Rule("integer", low, high, reason=reason).check(name, value)
+
+
+def check_seed(name: str, value: Any) -> int:
+    """A seed: a non-negative integer (Python or numpy, not a bool), as a Python int."""
+    return Rule("integer", 0, None).check(name, value)
+
+
+def check_seeds(seeds: Any, name: str = "seeds") -> list[int]:
+    """A non-empty sequence of seeds (see :func:`check_seed`), as a list of Python ints."""
+    if isinstance(seeds, (str, bytes, Mapping)) or not hasattr(seeds, "__iter__"):
+        raise ValueError(f"{name} must be a sequence of non-negative integers, got {seeds!r}")
+    out = [check_seed(f"{name}[{k}]", s) for k, s in enumerate(seeds)]
+    if not out:
+        raise ValueError(f"{name} must not be empty")
+    return out
+
+
+def check_config(config: Any, name: str = "config") -> "ChaseConfig":
+    """``config`` itself if it is a :class:`ChaseConfig`, else ``TypeError``."""
+    if not isinstance(config, ChaseConfig):
+        raise TypeError(f"{name} must be a ChaseConfig, got {type(config).__name__}")
+    return config
+
+
+def check_training_budget(config: "ChaseConfig", n_episodes: Any,
+                          name: str = "n_episodes") -> int:
+    """``n_episodes`` checked like ``ChaseConfig.n_episodes`` and against the snapshot memory
+    (``MAX_SNAPSHOT_VALUES``); returns it as an int."""
+    n = FIELD_RULES["n_episodes"].check(name, n_episodes)
+    snapshots = -(-n // config.snapshot_every) + 1
+    if snapshots * config.n_units > MAX_SNAPSHOT_VALUES:
+        raise ValueError(
+            f"{name} = {n} with snapshot_every = {config.snapshot_every} keeps {snapshots} "
+            f"snapshots of {config.n_units} units per trial, more than {MAX_SNAPSHOT_VALUES:g} "
+            f"unit-snapshots (about 1.3 GB); raise ChaseConfig.snapshot_every")
+    return n
 
 
 def _read_field_docs() -> dict[str, str]:

@@ -34,7 +34,8 @@ import numpy as np
 
 from chasebook.argmax import Mesh
 from chasebook.chase import draw_step_randomness, initial_positions, observations, step_positions
-from chasebook.config import ChaseConfig
+from chasebook.config import (ChaseConfig, check_config, check_count, check_seeds,
+                              check_training_budget)
 from chasebook.qlearning import greedy_actions, init_q_networks, q_learning_step, step_backend
 from chasebook.training import (TrainResult, _check_seed, _progress, snapshot_schedule,
                                 trial_generators)
@@ -62,17 +63,11 @@ def train_batch(config: ChaseConfig, seeds, *, n_episodes: int | None = None,
     -------
     list of TrainResult, in the order of ``seeds``
     """
-    seeds = [int(s) if isinstance(s, (int, np.integer)) and not isinstance(s, bool) else s
-             for s in seeds]
-    for s in seeds:
-        _check_seed(s)
-    if not seeds:
-        raise ValueError("seeds must not be empty")
-    if not isinstance(workers, (int, np.integer)) or workers < 1:
-        raise ValueError(f"workers must be a positive integer, got {workers!r}")
+    check_config(config)
+    seeds = check_seeds(seeds)
+    workers = check_count("workers", workers)
     n_episodes = config.n_episodes if n_episodes is None else n_episodes
-    if not isinstance(n_episodes, (int, np.integer)) or n_episodes <= 0:
-        raise ValueError(f"n_episodes must be a positive integer, got {n_episodes!r}")
+    n_episodes = check_training_budget(config, n_episodes)
     workers = min(int(workers), len(seeds))
     if workers == 1:
         return _train_chunk(config, seeds, int(n_episodes), progress)
@@ -88,8 +83,21 @@ def train_many(jobs, *, n_episodes: int | None = None, workers: int | None = Non
     Returns one list of results per job (or one flat list if ``flatten``).  ``workers`` defaults
     to the number of cores.
     """
-    jobs = [(cfg, [int(s) for s in seeds]) for cfg, seeds in jobs]
-    workers = min(len(jobs), workers or os.cpu_count() or 1)
+    checked = []
+    for k, job in enumerate(jobs):
+        try:
+            cfg, seeds = job
+        except (TypeError, ValueError):
+            raise ValueError(f"jobs[{k}] must be a pair (config, seeds), got {job!r}") from None
+        check_config(cfg, f"jobs[{k}] config")
+        if n_episodes is not None:
+            check_training_budget(cfg, n_episodes)
+        checked.append((cfg, check_seeds(seeds, f"jobs[{k}] seeds")))
+    jobs = checked
+    if not jobs:
+        raise ValueError("jobs must not be empty")
+    workers = (os.cpu_count() or 1) if workers is None else check_count("workers", workers)
+    workers = min(len(jobs), workers)
     if workers <= 1:
         out = [_train_chunk(cfg, seeds, n_episodes or cfg.n_episodes, progress)
                for cfg, seeds in jobs]

@@ -17,19 +17,21 @@ import numpy as np
 from chasebook.argmax import Mesh
 from chasebook.baselines import heuristic_policy, random_policy
 from chasebook.chase import draw_step_randomness, initial_positions, observations, step_positions
-from chasebook.config import ChaseConfig
-from chasebook.qlearning import greedy_actions, step_backend
+from chasebook.config import ChaseConfig, check_config, check_count, check_seed
+from chasebook.qlearning import QAgent, greedy_actions, step_backend
 
 __all__ = ["EvalResult", "evaluate", "evaluate_policy", "episode_generators",
            "run_episodes"]
 
+MAX_EVAL_EPISODES = 10 ** 6
+"""Most evaluation episodes in one call (one generator is kept per episode)."""
+
 
 def episode_generators(seed: int, episodes: int, stream: int = 1) -> list[np.random.Generator]:
     """One generator per evaluation episode: ``default_rng(SeedSequence([seed, stream, k]))``."""
-    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-    if not isinstance(episodes, (int, np.integer)) or episodes <= 0:
-        raise ValueError(f"episodes must be a positive integer, got {episodes!r}")
+    seed = check_seed("seed", seed)
+    episodes = check_count("episodes", episodes, high=MAX_EVAL_EPISODES,
+                           reason="one random generator is kept per evaluation episode")
     return [np.random.default_rng(np.random.SeedSequence([int(seed), stream, k]))
             for k in range(int(episodes))]
 
@@ -145,7 +147,13 @@ def evaluate(agents, episodes: int = 200, seed: int = 2002, config: ChaseConfig 
     agents = tuple(agents)
     if len(agents) != 2:
         raise ValueError(f"evaluate needs two agents (A, B), got {len(agents)}")
-    config = agents[0].config if config is None else config
+    for name, agent in zip("AB", agents):
+        if not isinstance(agent, QAgent):
+            raise TypeError(f"agent {name} must be a QAgent, got {type(agent).__name__}")
+    if agents[0].net.n_units != agents[1].net.n_units:
+        raise ValueError(f"agents A and B must have the same number of units, got "
+                         f"{agents[0].net.n_units} and {agents[1].net.n_units}")
+    config = check_config(agents[0].config if config is None else config)
     out = run_episodes(config, greedy_policy(agents, config), episode_generators(seed, episodes),
                        record=record)
     result = EvalResult("learned", out[0], out[1], config.max_steps)
@@ -157,6 +165,7 @@ def evaluate(agents, episodes: int = 200, seed: int = 2002, config: ChaseConfig 
 def evaluate_policy(policy: str, config: ChaseConfig, episodes: int = 200,
                     seed: int = 2002, *, record: bool = False) -> EvalResult:
     """A baseline (``"random"`` or ``"heuristic"``) on the same evaluation episodes."""
+    check_config(config)
     rngs = episode_generators(seed, episodes)
     if policy == "random":
         policy_rngs = episode_generators(seed, episodes, stream=2)

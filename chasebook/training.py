@@ -14,7 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from chasebook.chase import AGENTS, ChaseEnv
-from chasebook.config import ChaseConfig
+from chasebook.config import (ChaseConfig, check_config, check_count, check_seed,
+                              check_training_budget)
 from chasebook.ngnet import NGnet
 from chasebook.qlearning import QAgent, init_q_networks
 
@@ -34,15 +35,13 @@ def trial_generators(seed: int) -> tuple[np.random.Generator, np.random.Generato
 
 
 def _check_seed(seed) -> None:
-    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    check_seed("seed", seed)
 
 
 def windowed_mean(values, window: int = 10) -> np.ndarray:
     """Means of consecutive, non-overlapping windows of ``window`` episodes (Fig. 3's curve)."""
     values = np.asarray(values, dtype=float)
-    if not isinstance(window, (int, np.integer)) or window <= 0:
-        raise ValueError(f"window must be a positive integer, got {window!r}")
+    window = check_count("window", window)
     n = values.shape[-1] // window
     return values[..., : n * window].reshape(values.shape[:-1] + (n, window)).mean(axis=-1)
 
@@ -131,9 +130,9 @@ def train(config: ChaseConfig, seed: int, *, n_episodes: int | None = None,
     >>> result.steps.shape
     (2,)
     """
+    check_config(config)
     n_episodes = config.n_episodes if n_episodes is None else n_episodes
-    if not isinstance(n_episodes, (int, np.integer)) or n_episodes <= 0:
-        raise ValueError(f"n_episodes must be a positive integer, got {n_episodes!r}")
+    n_episodes = check_training_budget(config, n_episodes)
     start = time.perf_counter()
     env_rng, init_rng = trial_generators(seed)
     env = ChaseEnv(config)

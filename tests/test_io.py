@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from chasebook.config import ChaseConfig
-from chasebook.io import FORMAT_VERSION, load_agents, load_result, save_agents, save_result
+from chasebook.io import (FORMAT_VERSION, _npy_bytes, _write_document, _write_members,
+                          load_agents, load_result, save_agents, save_result)
 from chasebook.qlearning import QAgent
 from chasebook.training import train
 
@@ -40,10 +41,9 @@ def read_npz(path) -> tuple[dict, dict]:
 
 
 def write_npz(path, arrays, meta) -> None:
-    payload = dict(arrays)
-    payload["__meta__"] = np.frombuffer(json.dumps(meta).encode(), np.uint8)
-    with open(path, "wb") as fh:
-        np.savez(fh, **payload)
+    """A file with these arrays and metadata and a valid checksum (as a deliberate edit would
+    make), so that the content checks behind the checksum are tested."""
+    _write_document(path, arrays, meta)
 
 
 # ------------------------------------------------------------------------------ round trips
@@ -106,7 +106,7 @@ def test_missing_file(tmp_path):
         load_agents(tmp_path / "nothing.npz")
     with pytest.raises(ValueError, match="no such file"):
         load_result(tmp_path / "nothing.npz")
-    with pytest.raises(ValueError, match="no such file"):
+    with pytest.raises(ValueError, match="is a directory"):
         load_agents(tmp_path)                              # a directory is not a file
 
 
@@ -206,13 +206,31 @@ def test_plain_npz_without_metadata(tmp_path):
         load_agents(path)
 
 
-def test_corrupted_metadata_text(tmp_path, agents):
+def test_a_file_without_checksum_is_refused(tmp_path, agents):
+    """The same members written by np.savez (no digest): refused, not trusted."""
     path = save_agents(tmp_path / "a.npz", agents, CFG)
-    arrays, _ = read_npz(path)
+    arrays, meta = read_npz(path)
     payload = dict(arrays)
-    payload["__meta__"] = np.frombuffer(b"{not json", np.uint8)
+    payload["__meta__"] = np.frombuffer(json.dumps(meta).encode(), np.uint8)
     with open(path, "wb") as fh:
         np.savez(fh, **payload)
+    with pytest.raises(ValueError, match="no checksum"):
+        load_agents(path)
+    payload["__meta__"] = np.frombuffer(json.dumps({**meta, "format": 1}).encode(), np.uint8)
+    with open(path, "wb") as fh:
+        np.savez(fh, **payload)
+    with pytest.raises(ValueError, match="version 1 carries no checksum"):
+        load_agents(path)
+
+
+@pytest.mark.parametrize("meta_bytes", [b"{not json", b"\xff\xfe", b'{"kind": NaN}', b"[" * 5000],
+                         ids=["not-json", "not-utf8", "nan-constant", "deep"])
+def test_corrupted_metadata_text(tmp_path, agents, meta_bytes):
+    path = save_agents(tmp_path / "a.npz", agents, CFG)
+    arrays, _ = read_npz(path)
+    members = {f"{k}.npy": _npy_bytes(v) for k, v in arrays.items()}
+    members["__meta__.npy"] = _npy_bytes(np.frombuffer(meta_bytes, np.uint8))
+    _write_members(path, members)
     with pytest.raises(ValueError, match="corrupted metadata"):
         load_agents(path)
 
@@ -237,8 +255,8 @@ def test_config_with_changed_n_units(tmp_path, agents):
     ("A_centres", np.zeros((10, 5)), r"agent A centres has shape \(10, 5\)"),
     ("B_alphas", np.ones(9), r"agent B alphas has shape \(9,\)"),
     ("B_weights", np.zeros((10, 2)), r"agent B weights has shape \(10, 2\)"),
-    ("A_alphas", -np.ones(10), "agent A: alphas"),          # right shape, not positive
-    ("A_weights", np.full((10, 1), np.nan), "agent A: weights must be finite"),
+    ("A_alphas", -np.ones(10), "agent A alphas must be positive"),          # right shape, not positive
+    ("A_weights", np.full((10, 1), np.nan), "agent A weights must be finite"),
 ])
 def test_arrays_that_do_not_fit_the_config(tmp_path, agents, key, array, match):
     path = save_agents(tmp_path / "a.npz", agents, CFG)

@@ -51,7 +51,7 @@ __all__ = [
     "uniform_disc_from_uniforms", "apply_move", "move_chasers",
     "reward_case", "capture_probability", "rewards_from_case", "assess", "reward",
     "prey_step", "split_step_uniforms", "initial_positions", "draw_step_randomness",
-    "step_positions", "validate_actions", "ChaseEnv",
+    "step_positions", "validate_actions", "real_array", "ChaseEnv",
 ]
 
 AGENTS: tuple[str, str] = ("chaser_A", "chaser_B")
@@ -603,6 +603,46 @@ def step_positions(positions: np.ndarray, actions: np.ndarray, z: np.ndarray, u:
                        result.capture_probability, g.d_pa, g.d_pb, g.d_ab)
 
 
+def real_array(value: Any, what: str) -> np.ndarray:
+    """``value`` as a float64 array if every entry is a real number, else ``ValueError``.
+
+    Real means a Python or numpy integer or float: strings, bools, complex numbers, None and
+    other objects are refused (``np.asarray(..., float)`` would turn ``"1"`` and ``True`` into
+    1.0 and drop a complex number's imaginary part).  ``what`` names the input in the message.
+    """
+    if isinstance(value, np.ndarray) and value.dtype != object:
+        if value.dtype.kind not in "iuf":
+            raise ValueError(f"{what} must be a numeric array of real numbers, got dtype "
+                             f"{value.dtype}")
+        return np.asarray(value, dtype=np.float64)
+    try:
+        entries = np.asarray(value, dtype=object)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{what} is not a numeric array: {exc}") from None
+    for entry in entries.reshape(-1):
+        if isinstance(entry, (list, tuple, np.ndarray)):
+            raise ValueError(f"{what} is not a numeric array: its rows have different lengths")
+        if isinstance(entry, (bool, np.bool_)) or not isinstance(
+                entry, (int, float, np.integer, np.floating)):
+            raise ValueError(f"{what} must be a numeric array of real numbers; it holds "
+                             f"{entry!r:.40} ({type(entry).__name__})")
+    try:
+        return np.asarray(entries.astype(np.float64), dtype=np.float64)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise ValueError(f"{what} is not a numeric array: {exc}") from None
+
+
+def _generator(seed: Any) -> np.random.Generator:
+    """``np.random.default_rng(seed)`` for a seed the docstrings allow: None, a non-negative
+    integer (not a bool) or a ``SeedSequence``; anything else raises ``ValueError``."""
+    if not (seed is None or isinstance(seed, np.random.SeedSequence)
+            or (isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_))
+                and seed >= 0)):
+        raise ValueError(f"seed must be None, a non-negative integer or a "
+                         f"numpy.random.SeedSequence, got {seed!r} ({type(seed).__name__})")
+    return np.random.default_rng(seed)
+
+
 def validate_actions(actions: Any, config: ChaseConfig) -> np.ndarray:
     """Check a dict of actions and stack it as ``(2, 2)`` rows ``[a_A, a_B]``.
 
@@ -623,8 +663,9 @@ def validate_actions(actions: Any, config: ChaseConfig) -> np.ndarray:
     TypeError
         If ``actions`` is not a mapping.
     ValueError
-        Naming the agent: a missing or unknown key, an action that is not a float array of shape
-        ``(2,)``, a non-finite action, or ``|a| > max_move + ACTION_TOLERANCE`` (§3.1 restricts
+        Naming the agent: a missing or unknown key, an action that is not an array of shape
+        ``(2,)`` of real numbers (strings, bools and complex numbers are refused, see
+        :func:`real_array`), a non-finite action, or ``|a| > max_move + ACTION_TOLERANCE`` (§3.1 restricts
         ``|a| <= 1``).  Actions are never clipped.
     """
     if not isinstance(actions, Mapping):
@@ -640,10 +681,7 @@ def validate_actions(actions: Any, config: ChaseConfig) -> np.ndarray:
                          f"expected exactly the keys {list(AGENTS)}")
     rows = []
     for agent in AGENTS:
-        try:
-            a = np.asarray(actions[agent], dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"action for {agent} is not a numeric array: {exc}") from None
+        a = real_array(actions[agent], f"action for {agent}")
         if a.shape != (2,):
             raise ValueError(f"action for {agent} must have shape (2,), got shape {a.shape}")
         if not np.all(np.isfinite(a)):
@@ -708,7 +746,7 @@ class ChaseEnv:
         self.render_mode = render_mode
         self.possible_agents: list[str] = list(AGENTS)
         self.agents: list[str] = list(AGENTS)
-        self.np_random = np.random.default_rng(seed)
+        self.np_random = _generator(seed)
         self._positions: np.ndarray | None = None
         self._steps = 0
         self._captured = False
@@ -763,10 +801,11 @@ class ChaseEnv:
             False; no capture draw is made at reset).
         """
         if seed is not None:
-            self.np_random = np.random.default_rng(seed)
+            self.np_random = _generator(seed)
         options = {} if options is None else options
         if not isinstance(options, Mapping):
-            raise TypeError(f"options must be a dict or None, got {type(options).__name__}")
+            raise TypeError(f"options must be a dict (such as {{'positions': array (3, 2)}}) "
+                            f"or None, got {type(options).__name__} {options!r:.60}")
         unknown = sorted(str(key) for key in options if key != "positions")
         if unknown:
             raise ValueError(f"unknown reset option(s) {unknown}; the only option is "
@@ -872,10 +911,7 @@ class ChaseEnv:
                 "step": self._steps}
 
     def _checked_positions(self, positions: Any) -> np.ndarray:
-        try:
-            p = np.array(positions, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"options['positions'] is not a numeric array: {exc}") from None
+        p = np.array(real_array(positions, "options['positions']"), copy=True)
         if p.shape != (3, 2):
             raise ValueError(f"options['positions'] must have shape (3, 2) with rows "
                              f"[prey, A, B], got shape {p.shape}")

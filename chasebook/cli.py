@@ -3,6 +3,12 @@
 ``chasebook reproduce`` runs every experiment of the paper (Figs. 3-7, the baselines, the paper's
 configuration beside the headline one), writes results (npz, JSON) and figures (PNG, SVG) to
 ``--out`` and prints a summary table.  ``--quick`` is a small budget for tests.
+
+Conventions every subcommand follows (the helpers below are for new subcommands too): arguments
+and paths are checked before any work starts (:func:`output_dir`, :func:`input_file`); a bad
+argument or an unusable file ends with one line ``chasebook: error: ...`` on stderr and exit
+status 2, a file-system failure during the work with status 1, and Ctrl-C with one line
+``chasebook: interrupted ...`` and status 130, keeping the files already written.
 """
 
 from __future__ import annotations
@@ -10,12 +16,98 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["main"]
+__all__ = ["main", "CommandError", "output_dir", "input_file", "run_command", "EXIT_USAGE",
+           "EXIT_FAILURE", "EXIT_INTERRUPTED"]
+
+EXIT_FAILURE = 1
+"""exit status of a file-system failure while working"""
+EXIT_USAGE = 2
+"""exit status of a bad argument or an unusable input (argparse's own convention)"""
+EXIT_INTERRUPTED = 130
+"""exit status after Ctrl-C (128 + SIGINT, the shell's convention)"""
+
+DESCRIPTION = ("Reproduce Tamakoshi & Ishii (2002): two chasers learn by Q-learning with a "
+               "normalized Gaussian network to catch a prey on a 7 x 7 torus.")
+
+
+class CommandError(Exception):
+    """A one-line error for the user; :func:`run_command` prints it and exits with ``code``."""
+
+    def __init__(self, message: str, code: int = EXIT_USAGE):
+        super().__init__(message)
+        self.code = code
+
+
+def output_dir(text: str, option: str = "--out") -> Path:
+    """The output folder named by ``option``, created if needed and checked writable now.
+
+    Raises :class:`CommandError` naming the option: a path that is a file, lies under a file,
+    or cannot be created or written to.
+    """
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise CommandError(f"{option} {text}: exists and is not a directory")
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise CommandError(f"{option} {text}: {parent} is a file, not a directory")
+            break
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as exc:
+        raise CommandError(f"{option} {text}: cannot write there ({exc.strerror or exc})") \
+            from None
+    return path
+
+
+def input_file(text: str, what: str = "file") -> Path:
+    """An existing, readable file; :class:`CommandError` saying what is wrong otherwise."""
+    path = Path(text)
+    if not path.exists():
+        raise CommandError(f"{what} {text}: no such file")
+    if path.is_dir():
+        raise CommandError(f"{what} {text}: is a directory, not a file")
+    try:
+        with open(path, "rb") as fh:
+            fh.read(1)
+    except OSError as exc:
+        raise CommandError(f"{what} {text}: cannot be read ({exc.strerror or exc})") from None
+    return path
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def run_command(func, args) -> int:
+    """Run ``func(args)`` with the error conventions of the module docstring."""
+    try:
+        return func(args)
+    except CommandError as exc:
+        print(f"chasebook: error: {_one_line(exc)}", file=sys.stderr)
+        return exc.code
+    except (ValueError, TypeError) as exc:
+        print(f"chasebook: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"chasebook: error: {where}{_one_line(exc.strerror or exc)}", file=sys.stderr)
+        return EXIT_FAILURE
+    except KeyboardInterrupt:
+        done = getattr(args, "written", None)
+        kept = (f"; {len(done)} file(s) already written are kept in {args.out}" if done
+                else "; nothing was written")
+        print(f"chasebook: interrupted{kept if done is not None else ''}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
 
 QUICK = dict(trials=2, episodes=12, eval_episodes=12, max_steps=40)
 
@@ -35,10 +127,10 @@ def cmd_reproduce(args) -> int:
     from chasebook import experiments as ex
     from chasebook import plotting
     from chasebook.config import ChaseConfig
+    from chasebook.config import check_training_budget
     from chasebook.io import save_agents, save_result
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(args.out)
     budget = dict(QUICK) if args.quick else {}
     trials = args.trials or budget.get("trials", 5)
     episodes = args.episodes or budget.get("episodes")
@@ -47,8 +139,11 @@ def cmd_reproduce(args) -> int:
     configs = {"headline": ChaseConfig.headline(**extra), "paper": ChaseConfig.paper(**extra)}
     if configs["headline"] == configs["paper"]:
         configs = {"paper": configs["paper"]}
+    for config in configs.values():                 # before any work: the budget fits
+        check_training_budget(config, episodes or config.n_episodes, "--episodes")
     progress = _progress_enabled(args)
     written: list[Path] = []
+    args.written = written
     summary: dict = {"seed": args.seed, "trials": trials, "eval_episodes": eval_episodes,
                      "configs": {}}
     start = time.perf_counter()
@@ -128,7 +223,7 @@ def cmd_evaluate(args) -> int:
     from chasebook.experiments import baselines
     from chasebook.io import load_agents
 
-    agents, meta = load_agents(args.path)
+    agents, meta = load_agents(input_file(args.path, "agents file"))
     config = meta["config"]
     result = evaluate(agents, args.episodes, args.seed, config)
     rand, heur = baselines(config, args.episodes, args.seed)
@@ -144,77 +239,140 @@ def cmd_train(args) -> int:
     from chasebook.engine import train_batch
     from chasebook.io import save_agents
 
+    from chasebook.config import check_training_budget
+
+    out = output_dir(args.out)
     config = ChaseConfig.headline() if args.config == "headline" else ChaseConfig.paper()
+    check_training_budget(config, args.episodes or config.n_episodes, "--episodes")
     seeds = [args.seed + k for k in range(args.trials)]
-    results = train_batch(config, seeds, n_episodes=args.episodes,
-                          progress=_progress_enabled(args), workers=args.workers)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    for r in results:
-        path = save_agents(out / f"{args.config}_agents_seed{r.seed}.npz", r.agents(), config,
-                           seed=r.seed)
-        print(f"seed {r.seed}: last-50 mean steps {r.steps[-50:].mean():.1f} -> {path}")
+    batch = args.batch or len(seeds)
+    args.written = []
+    for start in range(0, len(seeds), batch):
+        results = train_batch(config, seeds[start:start + batch], n_episodes=args.episodes,
+                              progress=_progress_enabled(args), workers=args.workers)
+        for r in results:
+            path = save_agents(out / f"{args.config}_agents_seed{r.seed}.npz", r.agents(),
+                               config, seed=r.seed)
+            args.written.append(path)
+            print(f"seed {r.seed}: last-50 mean steps {r.steps[-50:].mean():.1f} -> {path}")
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="chasebook", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (the usage is one ``--help`` away)."""
 
-    rep = sub.add_parser("reproduce", help="run every experiment, write results and figures")
-    rep.add_argument("--quick", action="store_true", help="a small budget (for tests)")
-    rep.add_argument("--trials", type=_positive, help="trials per condition (default 5)")
-    rep.add_argument("--episodes", type=_positive, help="episodes per trial")
-    rep.add_argument("--eval-episodes", type=_positive, help="evaluation episodes (200)")
-    rep.add_argument("--out", default="results", help="output folder (default: results)")
-    rep.add_argument("--seed", type=_non_negative, default=0, help="first training seed")
-    rep.add_argument("--eval-seed", type=_non_negative, default=2002,
-                     help="evaluation seed (default 2002)")
-    rep.add_argument("--workers", type=_positive, default=None,
-                     help="processes (default: number of cores)")
-    rep.add_argument("--no-progress", action="store_true", help="no progress bars")
+    def error(self, message: str):
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {_one_line(message)} "
+                              f"(see '{self.prog} --help')\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="chasebook", description=DESCRIPTION,
+        epilog="Run 'chasebook COMMAND --help' for the options of a command.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    rep = sub.add_parser(
+        "reproduce", help="run every experiment of the paper, write results and figures",
+        description="Train the annealing ablation (Figs. 3-4) for the headline and the paper's "
+                    "configurations, evaluate the chasers beside the random and heuristic "
+                    "baselines, draw Figs. 3-7 and write everything to --out.")
+    rep.add_argument("--quick", action="store_true",
+                     help=f"a small budget for tests: {QUICK['trials']} trials of "
+                          f"{QUICK['episodes']} episodes, {QUICK['eval_episodes']} evaluation "
+                          f"episodes, at most {QUICK['max_steps']} steps (default: off)")
+    rep.add_argument("--trials", type=_count("trials", 1000), metavar="N",
+                     help="training trials per condition (default: 5, or 2 with --quick)")
+    rep.add_argument("--episodes", type=_count("episodes", 10 ** 7), metavar="N",
+                     help="training episodes per trial (default: the configuration's "
+                          "n_episodes, 1000, or 12 with --quick)")
+    rep.add_argument("--eval-episodes", type=_count("evaluation episodes", 10 ** 6),
+                     metavar="N",
+                     help="evaluation episodes per policy (default: 200, or 12 with --quick)")
+    rep.add_argument("--out", default="results", metavar="DIR",
+                     help="output folder, created if needed (default: results)")
+    rep.add_argument("--seed", type=_seed, default=0,
+                     help="seed of the first training trial; trial k uses seed + k (default: 0)")
+    rep.add_argument("--eval-seed", type=_seed, default=2002,
+                     help="seed of the evaluation episodes (default: 2002)")
+    rep.add_argument("--workers", type=_count("workers", 1024), default=None, metavar="N",
+                     help="processes to train in (default: the number of cores)")
+    rep.add_argument("--no-progress", action="store_true",
+                     help="no progress bars (default: bars when stderr is a terminal)")
     rep.set_defaults(func=cmd_reproduce)
 
-    ev = sub.add_parser("evaluate", help="evaluate saved agents beside the baselines")
-    ev.add_argument("path", help="an agents file written by save_agents")
-    ev.add_argument("--episodes", type=_positive, default=200)
-    ev.add_argument("--seed", type=_non_negative, default=2002)
+    ev = sub.add_parser(
+        "evaluate", help="evaluate saved agents beside the baselines",
+        description="Run the saved chasers greedily (no learning) on fresh episodes and print "
+                    "their steps to capture beside the heuristic and random baselines.")
+    ev.add_argument("path", help="an agents file written by chasebook train or save_agents")
+    ev.add_argument("--episodes", type=_count("episodes", 10 ** 6), default=200, metavar="N",
+                    help="evaluation episodes per policy (default: 200)")
+    ev.add_argument("--seed", type=_seed, default=2002,
+                    help="seed of the evaluation episodes (default: 2002)")
     ev.set_defaults(func=cmd_evaluate)
 
-    tr = sub.add_parser("train", help="train chasers and save them")
-    tr.add_argument("--config", choices=("headline", "paper"), default="headline")
-    tr.add_argument("--trials", type=_positive, default=1)
-    tr.add_argument("--episodes", type=_positive, default=None)
-    tr.add_argument("--seed", type=_non_negative, default=0)
-    tr.add_argument("--workers", type=_positive, default=1)
-    tr.add_argument("--out", default="results")
-    tr.add_argument("--no-progress", action="store_true")
+    tr = sub.add_parser(
+        "train", help="train chasers and save them",
+        description="Train chasers A and B from scratch, one trial per seed, and save each "
+                    "trial's pair to DIR/CONFIG_agents_seedS.npz.")
+    tr.add_argument("--config", choices=("headline", "paper"), default="headline",
+                    help="the book's headline configuration or the paper's as printed "
+                         "(default: headline)")
+    tr.add_argument("--trials", type=_count("trials", 1000), default=1, metavar="N",
+                    help="number of trials, seeds SEED, SEED + 1, ... (default: 1)")
+    tr.add_argument("--episodes", type=_count("episodes", 10 ** 7), default=None, metavar="N",
+                    help="training episodes per trial (default: the configuration's "
+                         "n_episodes, 1000)")
+    tr.add_argument("--seed", type=_seed, default=0, help="seed of the first trial (default: 0)")
+    tr.add_argument("--workers", type=_count("workers", 1024), default=1, metavar="N",
+                    help="processes to train in; results are the same for any number "
+                         "(default: 1)")
+    tr.add_argument("--batch", type=_count("batch", 1000), default=None, metavar="N",
+                    help="trials trained together; each batch is saved when it finishes, so "
+                         "Ctrl-C keeps the finished batches (default: all trials at once)")
+    tr.add_argument("--out", default="results", metavar="DIR",
+                    help="output folder, created if needed (default: results)")
+    tr.add_argument("--no-progress", action="store_true",
+                    help="no progress bar (default: a bar when stderr is a terminal)")
     tr.set_defaults(func=cmd_train)
     return parser
 
 
-def _positive(text: str) -> int:
-    value = int(text)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
-    return value
+def _integer(text: str, what: str) -> int:
+    try:
+        return int(text.strip(), 10)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{what} must be an integer, got {text!r}") from None
 
 
-def _non_negative(text: str) -> int:
-    value = int(text)
+def _count(what: str, high: int):
+    """An argparse type: an integer in [1, high]."""
+    def parse(text: str) -> int:
+        value = _integer(text, what)
+        if not 1 <= value <= high:
+            raise argparse.ArgumentTypeError(f"{what} must be a positive integer of at most "
+                                             f"{high}, got {text}")
+        return value
+    parse.__name__ = what
+    return parse
+
+
+def _seed(text: str) -> int:
+    value = _integer(text, "seed")
     if value < 0:
-        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text}")
+        raise argparse.ArgumentTypeError(f"seed must be a non-negative integer, got {text}")
     return value
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
     try:
-        return args.func(args)
-    except ValueError as exc:
-        print(f"chasebook: error: {exc}", file=sys.stderr)
-        return 2
+        args = parser.parse_args(argv)
+    except KeyboardInterrupt:
+        print("chasebook: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return run_command(args.func, args)
 
 
 if __name__ == "__main__":

@@ -12,7 +12,8 @@ STAMP := $(VENV)/.chasebook-installed
 JB_FLAGS ?= --all -W -n --keep-going
 CHROMIUM ?= /usr/bin/chromium
 
-.PHONY: all install vendor book test test-unit test-notebooks test-browser chromium bench lab clean
+.PHONY: all install vendor book test test-unit test-notebooks test-browser chromium bench lab clean \
+        reliability
 
 all: book
 
@@ -50,10 +51,14 @@ chromium:
 # when the book or Chromium is missing.
 # The chapters run as notebooks under nbval (quick budget, asserts in cells), in the same
 # pytest session as the unit, property and browser tests.
+# Property tests run under the derandomised Hypothesis profile "ci" (tests/conftest.py), so a
+# correct tree always passes; HYPOTHESIS_PROFILE=dev searches with random examples instead.
 NBVAL_DIR := book/_nbval
+HYPOTHESIS_PROFILE ?= ci
 test: book chromium
 	$(PY) tools/notebooks.py $(NBVAL_DIR)
 	CHASEBOOK_REQUIRE_BOOK=1 CHASEBOOK_QUICK=1 $(PY) -m pytest tests $(NBVAL_DIR) \
+	  --hypothesis-profile=$(HYPOTHESIS_PROFILE) \
 	  --nbval-lax --nbval-current-env --nbval-cell-timeout=900 -p no:cacheprovider
 	$(PY) -m chasebook.bench --quick
 
@@ -67,6 +72,10 @@ test-browser: book chromium
 
 bench: install
 	$(PY) -m chasebook.bench
+
+# the bad-input table: config, environment, files (every single-bit flip), CLI
+reliability: install
+	$(PY) tools/reliability_table.py
 
 # JupyterLab on the book folder; jupytext opens the MyST .md chapters as notebooks
 # (settings override in the virtualenv only: .md -> "Jupytext Notebook" on double-click).

@@ -289,16 +289,24 @@ def test_apply_move_radius_is_clipped():
        st.floats(0.0, 1.0), st.floats(-math.pi, math.pi), st.floats(-8.0, 8.0))
 def test_apply_move_radius_bounds_and_direction(start, length, theta, z):
     action = polar(length, theta)
+    # the oracle uses the action as stored: for a tiny (subnormal) length the components keep
+    # only a few bits, so |action| and its direction differ from (length, theta).  Scaling by a
+    # power of two is exact, so the stored action's direction and length are computed at a
+    # scale where hypot does not underflow
+    exponent = math.frexp(float(np.max(np.abs(action))))[1]
+    scaled = np.ldexp(action, -exponent)
+    stored = math.ldexp(math.hypot(*scaled), exponent)
+    direction = scaled / math.hypot(*scaled) if stored > 0 else None
     new = apply_move(start, action, z, CONFIG)
     assert np.all((0 <= new) & (new < L))
     step = minimal_image(new - start, L)
     r = float(vector_norm(step))
     assert r <= CONFIG.max_move + 1e-12
-    expected = min(max(length + CONFIG.action_noise * z, 0.0), CONFIG.max_move) if length > 0 else 0
+    expected = min(max(stored + CONFIG.action_noise * z, 0.0), CONFIG.max_move) if stored > 0 else 0
     assert r == pytest.approx(expected, abs=1e-9)
     if r > 1e-6:
         # along the action: unit vectors agree
-        np.testing.assert_allclose(step / r, action / length, atol=1e-6)
+        np.testing.assert_allclose(step / r, direction, atol=1e-6)
 
 
 def test_move_chasers_leaves_prey():

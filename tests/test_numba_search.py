@@ -188,13 +188,28 @@ def test_same_actions_and_values_as_the_direct_search(mesh):
 
 @needs_numba
 @settings(max_examples=60, deadline=None)
-@given(seed=st.integers(0, 2 ** 32 - 1), p=st.integers(1, 6), m=st.integers(5, 40),
-       log_alpha=st.floats(-3.0, 3.5), mesh=st.sampled_from(MESHES))
+@given(seed=st.integers(0, 2 ** 32 - 1), p=st.integers(1, 6), m=st.integers(10, 40),
+       log_alpha=st.floats(-3.0, 2.0), mesh=st.sampled_from(MESHES))
 def test_agreement_property(seed, p, m, log_alpha, mesh):
-    """Benign regime (alpha <= 33, at least 5 units): bitwise the same actions."""
+    """Benign regime (alpha <= e^2 = 7.4, at least 10 units): bitwise the same actions.
+
+    The regime is measured, not proven: rounding ties (a flat Q, one unit dominating every
+    candidate) parted 62 of 6000 networks with 5-7 units and alpha up to e^3.5 = 33 (for
+    instance ``seed=0, p=4, m=5, log_alpha=3.5``), 4 of 6000 up to e^3, 5 of 6000 with 10-14
+    units up to e^3.5, and none of 24000 in this regime.  Beyond it,
+    ``test_agreement_property_any_regime`` accepts a parting only at a rounding tie."""
     rng = np.random.default_rng(seed)
     stack = random_stack(rng, p, m=m, alpha_range=(np.exp(log_alpha - 1), np.exp(log_alpha)))
     compare(stack, mesh, strict=True)
+
+
+@needs_numba
+def test_a_rounding_tie_outside_the_benign_regime():
+    """The case that made the strict property fail at random when its regime reached 5 units
+    and alpha = e^3.5: the paths part, at a candidate tied to rounding (checked by compare)."""
+    rng = np.random.default_rng(0)
+    stack = random_stack(rng, 4, m=5, alpha_range=(np.exp(2.5), np.exp(3.5)))
+    assert compare(stack, DEFAULT, strict=False) >= 1
 
 
 @needs_numba

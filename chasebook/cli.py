@@ -340,10 +340,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _integer(text: str, what: str) -> int:
-    try:
-        return int(text.strip(), 10)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{what} must be an integer, got {text!r}") from None
+    """Decimal digits 0-9 only (``int`` would also take other scripts' digits, ``_`` and
+    spaces)."""
+    digits = text[1:] if text[:1] in "+-" else text
+    if not (digits.isascii() and digits.isdigit()):
+        raise argparse.ArgumentTypeError(f"{what} must be an integer, got {text!r}")
+    return int(text)
 
 
 def _count(what: str, high: int):

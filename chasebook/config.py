@@ -413,8 +413,10 @@ FIELD_RULES: dict[str, Rule] = {
                                "exponent inside float64 range"),
     "learn_centres": _FLAG,
     "learn_alphas": _FLAG,
-    "search_radius": Rule("real", 0.0, 1e4, low_open=True,
-                          reason="the radius of the first search circle, at most max_move"),
+    "search_radius": Rule("real", 1e-9, 1e4,
+                          reason="the radius of the first search circle, at most max_move; the "
+                                 "finer circles reach 1e-9 of it, which must stay far from "
+                                 "float64 underflow"),
     "mesh_points": Rule("integer", 3, 101,
                         reason="with 2 points per axis no mesh point lies inside the circle; "
                                "101 x 101 candidates per level is already 125 times the "

@@ -241,8 +241,8 @@ class QAgent:
             raise ValueError(f"action must be a finite array of shape (2,), got {action!r}")
         if not np.isfinite(reward):
             raise ValueError(f"reward must be finite, got {reward!r}")
-        if not 0 < eta <= 1:
-            raise ValueError(f"eta must lie in (0, 1], got {eta!r}")
+        if not 0 <= eta <= 1:       # 0: an annealed eta_t that underflowed (no more learning)
+            raise ValueError(f"eta must lie in [0, 1], got {eta!r}")
         c, a, w = self._stack()
         out = q_learning_step(obs[None], action[None], np.array([reward], dtype=float),
                               next_obs[None], np.array([bool(terminated)]), eta, c, a, w,

@@ -229,7 +229,7 @@ GOOD = dict(obs=np.zeros(4), action=np.zeros(2), reward=0.0, next_obs=np.zeros(4
     (dict(next_obs=np.array([np.inf, 0, 0, 0])), "next_obs"),
     (dict(action=np.zeros(3)), "action"), (dict(action=np.array([np.nan, 0.0])), "action"),
     (dict(reward=float("nan")), "reward"), (dict(reward=float("inf")), "reward"),
-    (dict(eta=0.0), "eta"), (dict(eta=1.5), "eta"), (dict(eta=-0.1), "eta"),
+    (dict(eta=1.5), "eta"), (dict(eta=-0.1), "eta"),
     (dict(eta=float("nan")), "eta"),
 ])
 def test_update_rejects_bad_inputs(changes, match):
@@ -250,3 +250,15 @@ def test_greedy_and_q_values_reject_bad_inputs():
         agent.q_values(np.zeros(4), np.zeros(2))
     with pytest.raises(ValueError, match="actions"):
         agent.q_values(np.zeros(4), np.zeros((3, 3)))
+
+
+def test_an_annealed_eta_that_underflowed_to_zero_leaves_the_network_unchanged():
+    """eta_t = eta * gamma**t reaches 0.0 in float64 for a small gamma (or many episodes);
+    the update is then a zero step, not an error (the batched engine does the same)."""
+    cfg = ChaseConfig(n_units=4, gamma=1e-300)
+    assert cfg.learning_rate(2) == 0.0
+    agent = QAgent(cfg, rng=np.random.default_rng(0))
+    before = agent.net.state_dict()
+    agent.update(np.zeros(4), np.array([0.1, 0.0]), -0.2, np.ones(4), False, eta=0.0)
+    for key, value in agent.net.state_dict().items():
+        assert np.array_equal(value, before[key]), key

@@ -42,6 +42,9 @@ from chasebook.training import (TrainResult, _check_seed, _progress, snapshot_sc
 
 __all__ = ["train_batch", "train_many"]
 
+MAX_WORKERS = 1024
+"""Most worker processes a training call accepts."""
+
 
 def train_batch(config: ChaseConfig, seeds, *, n_episodes: int | None = None,
                 progress: bool = False, workers: int = 1) -> list[TrainResult]:
@@ -65,7 +68,8 @@ def train_batch(config: ChaseConfig, seeds, *, n_episodes: int | None = None,
     """
     check_config(config)
     seeds = check_seeds(seeds)
-    workers = check_count("workers", workers)
+    workers = check_count("workers", workers, high=MAX_WORKERS,
+                          reason="more processes than any machine has cores")
     n_episodes = config.n_episodes if n_episodes is None else n_episodes
     n_episodes = check_training_budget(config, n_episodes)
     workers = min(int(workers), len(seeds))
@@ -96,7 +100,9 @@ def train_many(jobs, *, n_episodes: int | None = None, workers: int | None = Non
     jobs = checked
     if not jobs:
         raise ValueError("jobs must not be empty")
-    workers = (os.cpu_count() or 1) if workers is None else check_count("workers", workers)
+    workers = ((os.cpu_count() or 1) if workers is None
+               else check_count("workers", workers, high=MAX_WORKERS,
+                                reason="more processes than any machine has cores"))
     workers = min(len(jobs), workers)
     if workers <= 1:
         out = [_train_chunk(cfg, seeds, n_episodes or cfg.n_episodes, progress)

@@ -114,7 +114,7 @@ def _read_members(path: Path, raw: bytes) -> dict[str, bytes]:
     if not raw:
         raise ValueError(f"{path}: not a readable chasebook file (truncated or corrupted?): "
                          f"the file is empty")
-    if not raw.startswith(b"PK"):
+    if not raw.startswith(b"PK\x03\x04"):
         raise ValueError(f"{path}: not a readable chasebook file (not a zip archive; it starts "
                          f"with {raw[:8]!r})")
     try:
@@ -131,6 +131,10 @@ def _read_members(path: Path, raw: bytes) -> dict[str, bytes]:
     except Exception as exc:  # noqa: BLE001 -- zipfile and zlib raise many kinds on bad bytes
         raise ValueError(f"{path}: not a readable chasebook file (truncated or corrupted?): "
                          f"{type(exc).__name__}: {exc}") from None
+    end = len(raw) - 22 - len(comment)          # the end-of-archive record, then the comment
+    if end < 0 or raw[end:end + 4] != b"PK\x05\x06":
+        raise ValueError(f"{path}: not a readable chasebook file (truncated or corrupted?): "
+                         f"bytes after the end of the archive")
     if not comment.startswith(_DIGEST_PREFIX):
         _refuse_unverified(path, members)
     stored = comment[len(_DIGEST_PREFIX):]

@@ -333,6 +333,9 @@ class ChaseParallelEnv(ParallelEnv):
     def reset(self, seed: int | None = None, options: Mapping[str, Any] | None = None
               ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
         forwarded = None
+        if options is not None and not isinstance(options, Mapping):
+            raise TypeError(f"options must be a dict (such as {{'positions': array (3, 2)}}) "
+                            f"or None, got {type(options).__name__} {options!r:.60}")
         if options is not None and "positions" in options:
             forwarded = {"positions": options["positions"]}
         obs, infos = self.chase_env.reset(seed=seed, options=forwarded)

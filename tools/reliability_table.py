@@ -273,6 +273,15 @@ def env_table() -> Tally:
         classify(lambda config=config: ChaseEnv(config), f"ChaseEnv(config={config!r:.30})",
                  ("config",), tally)
 
+    try:
+        from chasebook.pettingzoo_env import ChaseParallelEnv
+    except ImportError:                             # the optional pettingzoo extra
+        ChaseParallelEnv = None
+    if ChaseParallelEnv is not None:
+        for options in ([], "positions", 5, [("positions", good)]):
+            classify(lambda options=options: ChaseParallelEnv(TINY).reset(options=options),
+                     f"PettingZoo reset options={options!r:.40}", ("option",), tally)
+
     def step_before_reset():
         ChaseEnv(TINY, seed=0).step({"chaser_A": np.zeros(2), "chaser_B": np.zeros(2)})
     classify(step_before_reset, "step before reset", ("reset",), tally, expected=(RuntimeError,))

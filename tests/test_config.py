@@ -7,6 +7,7 @@ import dataclasses
 import json
 import math
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -157,3 +158,74 @@ def test_every_field_has_a_docstring():
     assert all("\n" not in d for d in docs.values())
     assert "open choice 4" in docs["reward_one_in_zone"].lower()
     assert "0.05" in docs["search_shrink"]
+
+
+# ---------------------------------------------------------------- the rules (FIELD_RULES)
+def test_every_field_has_a_rule_and_every_rule_a_field():
+    from chasebook.config import FIELD_RULES
+
+    assert set(FIELD_RULES) == {f.name for f in dataclasses.fields(ChaseConfig)}
+
+
+@pytest.mark.parametrize("name", [f.name for f in dataclasses.fields(ChaseConfig)
+                                  if isinstance(getattr(ChaseConfig(), f.name), float)])
+def test_nan_and_infinities_are_refused_in_every_real_field(name):
+    for value in (float("nan"), float("inf"), -float("inf")):
+        with pytest.raises(ValueError, match=f"ChaseConfig.{name} must be"):
+            ChaseConfig(**{name: value})
+
+
+def test_numpy_scalars_are_accepted_and_stored_as_python_numbers():
+    cfg = ChaseConfig(n_units=np.int64(12), max_steps=np.uint16(30), rho=np.float32(0.5),
+                      world_size=np.int32(7), anneal=np.bool_(False))
+    assert (cfg.n_units, cfg.max_steps, cfg.anneal) == (12, 30, False)
+    assert type(cfg.n_units) is int and type(cfg.rho) is float and type(cfg.anneal) is bool
+    assert cfg.world_size == 7.0 and type(cfg.world_size) is float
+    json.dumps(cfg.to_dict())                            # serialisable as it is
+
+
+@pytest.mark.parametrize("name, value", [("n_units", True), ("max_steps", np.bool_(True)),
+                                         ("world_size", True), ("rho", False),
+                                         ("n_units", 50.0), ("mesh_points", np.float64(9.0))])
+def test_bools_and_floats_are_not_integers(name, value):
+    with pytest.raises(ValueError, match=f"ChaseConfig.{name}"):
+        ChaseConfig(**{name: value})
+
+
+@pytest.mark.parametrize("name, value, limit", [
+    ("n_units", 10 ** 12, "10000"), ("prey_candidates", 10 ** 12, "1000"),
+    ("mesh_points", 10 ** 12, "101"), ("search_levels", 10 ** 12, "64"),
+    ("max_move", 1e200, "10000"), ("init_sigma", 1e-200, "0.001"),
+    ("init_sigma", 1e200, "1000"), ("world_size", float("inf"), "10000"),
+    ("max_steps", 10 ** 9, "1e+06"),
+])
+def test_out_of_range_values_name_the_limit_and_the_reason(name, value, limit):
+    with pytest.raises(ValueError) as info:
+        ChaseConfig(**{name: value})
+    message = str(info.value)
+    assert f"ChaseConfig.{name}" in message and limit in message
+    assert "(" in message.split("got", 1)[1]             # the reason follows the value
+
+
+def test_search_radii_that_would_underflow_are_refused():
+    with pytest.raises(ValueError, match="search_levels.*last search radius"):
+        ChaseConfig(search_levels=40)
+    with pytest.raises(ValueError, match="search_radius"):
+        ChaseConfig(search_radius=5e-324)
+    assert min(ChaseConfig(search_levels=14).search_radii) > 0
+
+
+def test_snapshot_memory_is_bounded():
+    with pytest.raises(ValueError, match="snapshot_every"):
+        ChaseConfig(n_episodes=10 ** 7, snapshot_every=1)
+    ChaseConfig(n_episodes=10 ** 7, snapshot_every=1000)
+
+
+def test_from_dict_complete_refuses_missing_fields():
+    data = ChaseConfig().to_dict()
+    del data["rho"]
+    assert ChaseConfig.from_dict(data) == ChaseConfig()       # defaults filled in
+    with pytest.raises(ValueError, match=r"\['rho'\] missing"):
+        ChaseConfig.from_dict(data, complete=True)
+    with pytest.raises(ValueError, match="dict"):
+        ChaseConfig.from_dict([("rho", 1.0)])

@@ -338,3 +338,108 @@ def test_metadata_of_the_wrong_structure(tmp_path, result, edit):
 def test_save_agents_needs_two_agents(tmp_path, agents):
     with pytest.raises(ValueError, match="two agents"):
         save_agents(tmp_path / "a.npz", agents[:1], CFG)
+
+
+# --------------------------------------------------------------- checksum and content checks
+def test_single_bit_flips_of_the_metadata_member_are_detected_or_harmless(tmp_path, agents):
+    """Flip each bit of the first 40 compressed bytes of a member (here __meta__): every load
+    raises ValueError (zip CRC or the SHA-256 digest), except flips that leave the content
+    intact -- bit 0 of the first byte is deflate's 'last block' flag, and a stream whose only
+    block lost it still inflates to the same bytes."""
+    path = save_agents(tmp_path / "a.npz", agents, CFG)
+    raw = path.read_bytes()
+    start = raw.find(b"__meta__.npy") + len("__meta__.npy")
+    target = tmp_path / "flipped.npz"
+    detected = 0
+    for offset in range(start, start + 40):
+        for bit in range(8):
+            damaged = bytearray(raw)
+            damaged[offset] ^= 1 << bit
+            target.write_bytes(bytes(damaged))
+            try:
+                (a, b), meta = load_agents(target)
+            except ValueError:
+                detected += 1
+                continue
+            assert meta["config"] == CFG and meta["seed"] is None
+            for loaded, original in zip((a, b), agents):
+                for key in ("centres", "alphas", "weights"):
+                    assert np.array_equal(getattr(loaded.net, key), getattr(original.net, key))
+    assert detected >= 300
+
+
+def test_bytes_after_the_archive_are_refused(tmp_path, agents):
+    path = save_agents(tmp_path / "a.npz", agents, CFG)
+    path.write_bytes(path.read_bytes() + b"\0")
+    with pytest.raises(ValueError, match="after the end"):
+        load_agents(path)
+
+
+def test_a_config_with_missing_fields_is_refused(tmp_path, agents):
+    path = save_agents(tmp_path / "a.npz", agents, CFG)
+    arrays, meta = read_npz(path)
+    config = {k: v for k, v in meta["config"].items() if k != "rho"}
+    write_npz(path, arrays, {**meta, "config": config})
+    with pytest.raises(ValueError, match=r"\['rho'\] missing"):
+        load_agents(path)
+
+
+@pytest.mark.parametrize("key, make, match", [
+    ("A_centres", lambda a: a.astype(complex), "float64"),
+    ("A_centres", lambda a: a.astype(str), "float64"),
+    ("A_centres", lambda a: a > 0, "float64"),
+    ("B_weights", lambda a: a.astype(np.float32), "float64"),
+])
+def test_arrays_of_the_wrong_dtype_are_refused(tmp_path, agents, key, make, match):
+    path = save_agents(tmp_path / "a.npz", agents, CFG)
+    arrays, meta = read_npz(path)
+    write_npz(path, {**arrays, key: make(arrays[key])}, meta)
+    with pytest.raises(ValueError, match=match):
+        load_agents(path)
+
+
+@pytest.mark.parametrize("edit, match", [
+    (lambda r: {"steps": np.full_like(r["steps"], CFG.max_steps + 1)}, "max_steps"),
+    (lambda r: {"returns": np.full_like(r["returns"], np.nan)}, "returns must be finite"),
+    (lambda r: {"eta": -r["eta"]}, "eta must lie"),
+    (lambda r: {"snapshot_episodes": r["snapshot_episodes"] + 1}, "snapshot_episodes"),
+    (lambda r: {"snapshot_alphas": -r["snapshot_alphas"]}, "positive"),
+    (lambda r: {"captured": r["captured"].astype(int)}, "booleans"),
+])
+def test_result_contents_are_checked(tmp_path, result, edit, match):
+    path = save_result(tmp_path / "r.npz", result)
+    arrays, meta = read_npz(path)
+    write_npz(path, {**arrays, **edit(arrays)}, meta)
+    with pytest.raises(ValueError, match=match):
+        load_result(path)
+
+
+def test_result_seed_must_be_an_integer(tmp_path, result):
+    path = save_result(tmp_path / "r.npz", result)
+    arrays, meta = read_npz(path)
+    for seed in (True, 1.5, "3", -1, None):
+        write_npz(path, arrays, {**meta, "seed": seed})
+        with pytest.raises(ValueError, match="seed"):
+            load_result(path)
+
+
+def test_save_agents_refuses_agents_that_do_not_match_the_config(tmp_path, agents):
+    with pytest.raises(ValueError, match=r"another configuration.*\['rho'\]"):
+        save_agents(tmp_path / "a.npz", agents, CFG.replace(rho=0.5))
+    broken = agents[0].copy()
+    broken.net.weights[0, 0] = np.nan
+    with pytest.raises(ValueError, match="weights must be finite"):
+        save_agents(tmp_path / "a.npz", (broken, agents[1]), CFG)
+    assert not list(tmp_path.iterdir())                  # nothing written
+
+
+def test_a_failed_save_leaves_no_temporary_file(tmp_path, agents):
+    target = tmp_path / "taken.npz"
+    target.mkdir()
+    with pytest.raises(IsADirectoryError):
+        save_agents(target, agents, CFG)
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(OSError):
+        save_agents(tmp_path / "file" / "a.npz", agents, CFG)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "taken.npz"]
+    assert not list(target.iterdir())

@@ -116,3 +116,42 @@ def test_stability_counts_relapses():
     assert s.final_spread == pytest.approx(11.0)
     with pytest.raises(ValueError):
         ex.stability(np.zeros(3))
+
+
+def test_ctrl_c_stops_with_one_line_and_keeps_finished_trials(tmp_path):
+    """SIGINT while training: exit 130, one line on stderr, the trials saved so far load."""
+    import signal
+    import time
+
+    out = tmp_path / "out"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "chasebook.cli", "train", "--config", "paper", "--trials", "200",
+         "--batch", "1", "--episodes", "5", "--out", str(out), "--no-progress"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not list(out.glob("*.npz")):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert len(err.strip().splitlines()) == 1 and "interrupted" in err and "Traceback" not in err
+    kept = sorted(out.glob("*.npz"))
+    assert 1 <= len(kept) < 200 and f"{len(kept)} file(s)" in err
+    for path in kept:
+        load_agents(path)
+    assert not [p for p in out.iterdir() if p.suffix != ".npz"]     # no temporary file
+
+
+def test_out_is_checked_before_any_training(tmp_path, capsys, monkeypatch):
+    import chasebook.engine
+
+    def no_training(*args, **kwargs):
+        raise AssertionError("training started before --out was checked")
+
+    monkeypatch.setattr(chasebook.engine, "train_batch", no_training)
+    (tmp_path / "file").write_text("x")
+    for out in ("file", "file/sub"):
+        assert main(["train", "--episodes", "5", "--out", str(tmp_path / out)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("chasebook: error: --out") and len(err.strip().splitlines()) == 1

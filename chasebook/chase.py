@@ -665,8 +665,8 @@ def validate_actions(actions: Any, config: ChaseConfig) -> np.ndarray:
     ValueError
         Naming the agent: a missing or unknown key, an action that is not an array of shape
         ``(2,)`` of real numbers (strings, bools and complex numbers are refused, see
-        :func:`real_array`), a non-finite action, or ``|a| > max_move + ACTION_TOLERANCE`` (§3.1 restricts
-        ``|a| <= 1``).  Actions are never clipped.
+        :func:`real_array`), a non-finite action, or ``|a| > max_move + ACTION_TOLERANCE``
+        (§3.1 restricts ``|a| <= 1``).  Actions are never clipped.
     """
     if not isinstance(actions, Mapping):
         raise TypeError(f"actions must be a dict keyed by agent name {list(AGENTS)}, "

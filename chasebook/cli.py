@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["main", "CommandError", "output_dir", "input_file", "run_command", "EXIT_USAGE",
-           "EXIT_FAILURE", "EXIT_INTERRUPTED"]
+__all__ = ["main", "build_parser", "CommandError", "output_dir", "input_file", "run_command",
+           "count_argument", "seed_argument", "EXIT_USAGE", "EXIT_FAILURE", "EXIT_INTERRUPTED"]
 
 EXIT_FAILURE = 1
 """exit status of a file-system failure while working"""
@@ -281,21 +281,22 @@ def build_parser() -> argparse.ArgumentParser:
                      help=f"a small budget for tests: {QUICK['trials']} trials of "
                           f"{QUICK['episodes']} episodes, {QUICK['eval_episodes']} evaluation "
                           f"episodes, at most {QUICK['max_steps']} steps (default: off)")
-    rep.add_argument("--trials", type=_count("trials", 1000), metavar="N",
+    rep.add_argument("--trials", type=count_argument("trials", 1000), metavar="N",
                      help="training trials per condition (default: 5, or 2 with --quick)")
-    rep.add_argument("--episodes", type=_count("episodes", 10 ** 7), metavar="N",
+    rep.add_argument("--episodes", type=count_argument("episodes", 10 ** 7), metavar="N",
                      help="training episodes per trial (default: the configuration's "
                           "n_episodes, 1000, or 12 with --quick)")
-    rep.add_argument("--eval-episodes", type=_count("evaluation episodes", 10 ** 6),
+    rep.add_argument("--eval-episodes", type=count_argument("evaluation episodes", 10 ** 6),
                      metavar="N",
                      help="evaluation episodes per policy (default: 200, or 12 with --quick)")
     rep.add_argument("--out", default="results", metavar="DIR",
                      help="output folder, created if needed (default: results)")
-    rep.add_argument("--seed", type=_seed, default=0,
+    rep.add_argument("--seed", type=seed_argument, default=0,
                      help="seed of the first training trial; trial k uses seed + k (default: 0)")
-    rep.add_argument("--eval-seed", type=_seed, default=2002,
+    rep.add_argument("--eval-seed", type=seed_argument, default=2002,
                      help="seed of the evaluation episodes (default: 2002)")
-    rep.add_argument("--workers", type=_count("workers", 1024), default=None, metavar="N",
+    rep.add_argument("--workers", type=count_argument("workers", 1024), default=None,
+                     metavar="N",
                      help="processes to train in (default: the number of cores)")
     rep.add_argument("--no-progress", action="store_true",
                      help="no progress bars (default: bars when stderr is a terminal)")
@@ -306,9 +307,10 @@ def build_parser() -> argparse.ArgumentParser:
         description="Run the saved chasers greedily (no learning) on fresh episodes and print "
                     "their steps to capture beside the heuristic and random baselines.")
     ev.add_argument("path", help="an agents file written by chasebook train or save_agents")
-    ev.add_argument("--episodes", type=_count("episodes", 10 ** 6), default=200, metavar="N",
+    ev.add_argument("--episodes", type=count_argument("episodes", 10 ** 6), default=200,
+                    metavar="N",
                     help="evaluation episodes per policy (default: 200)")
-    ev.add_argument("--seed", type=_seed, default=2002,
+    ev.add_argument("--seed", type=seed_argument, default=2002,
                     help="seed of the evaluation episodes (default: 2002)")
     ev.set_defaults(func=cmd_evaluate)
 
@@ -319,16 +321,18 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--config", choices=("headline", "paper"), default="headline",
                     help="the book's headline configuration or the paper's as printed "
                          "(default: headline)")
-    tr.add_argument("--trials", type=_count("trials", 1000), default=1, metavar="N",
+    tr.add_argument("--trials", type=count_argument("trials", 1000), default=1, metavar="N",
                     help="number of trials, seeds SEED, SEED + 1, ... (default: 1)")
-    tr.add_argument("--episodes", type=_count("episodes", 10 ** 7), default=None, metavar="N",
+    tr.add_argument("--episodes", type=count_argument("episodes", 10 ** 7), default=None,
+                    metavar="N",
                     help="training episodes per trial (default: the configuration's "
                          "n_episodes, 1000)")
-    tr.add_argument("--seed", type=_seed, default=0, help="seed of the first trial (default: 0)")
-    tr.add_argument("--workers", type=_count("workers", 1024), default=1, metavar="N",
+    tr.add_argument("--seed", type=seed_argument, default=0,
+                    help="seed of the first trial (default: 0)")
+    tr.add_argument("--workers", type=count_argument("workers", 1024), default=1, metavar="N",
                     help="processes to train in; results are the same for any number "
                          "(default: 1)")
-    tr.add_argument("--batch", type=_count("batch", 1000), default=None, metavar="N",
+    tr.add_argument("--batch", type=count_argument("batch", 1000), default=None, metavar="N",
                     help="trials trained together; each batch is saved when it finishes, so "
                          "Ctrl-C keeps the finished batches (default: all trials at once)")
     tr.add_argument("--out", default="results", metavar="DIR",
@@ -348,7 +352,7 @@ def _integer(text: str, what: str) -> int:
     return int(text)
 
 
-def _count(what: str, high: int):
+def count_argument(what: str, high: int):
     """An argparse type: an integer in [1, high]."""
     def parse(text: str) -> int:
         value = _integer(text, what)
@@ -360,7 +364,8 @@ def _count(what: str, high: int):
     return parse
 
 
-def _seed(text: str) -> int:
+def seed_argument(text: str) -> int:
+    """An argparse type: a non-negative integer."""
     value = _integer(text, "seed")
     if value < 0:
         raise argparse.ArgumentTypeError(f"seed must be a non-negative integer, got {text}")

@@ -255,7 +255,7 @@ def test_config_with_changed_n_units(tmp_path, agents):
     ("A_centres", np.zeros((10, 5)), r"agent A centres has shape \(10, 5\)"),
     ("B_alphas", np.ones(9), r"agent B alphas has shape \(9,\)"),
     ("B_weights", np.zeros((10, 2)), r"agent B weights has shape \(10, 2\)"),
-    ("A_alphas", -np.ones(10), "agent A alphas must be positive"),          # right shape, not positive
+    ("A_alphas", -np.ones(10), "agent A alphas must be positive"),    # right shape, not positive
     ("A_weights", np.full((10, 1), np.nan), "agent A weights must be finite"),
 ])
 def test_arrays_that_do_not_fit_the_config(tmp_path, agents, key, array, match):

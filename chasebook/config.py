@@ -16,14 +16,14 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-from dataclasses import dataclass, field
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-__all__ = ["ChaseConfig", "FIELD_RULES", "Rule", "as_integer", "as_real", "check_config",
-           "check_count", "check_seed", "check_seeds", "check_training_budget"]
+__all__ = ["ChaseConfig", "FIELD_RULES", "Rule", "check_config", "check_count", "check_seed",
+           "check_seeds", "check_training_budget"]
 
 
 def _fields_doc(cls):
@@ -251,29 +251,6 @@ its reason measured in the book's chapter *Learning to chase*:
 _INTEGER_TYPES = (int, np.integer)
 _REAL_TYPES = (int, float, np.integer, np.floating)
 _BOOL_TYPES = (bool, np.bool_)
-
-
-def _type_name(value: Any) -> str:
-    return type(value).__name__
-
-
-def as_real(name: str, value: Any) -> float:
-    """``value`` as a Python float if it is a real number (Python or numpy, not a bool), else
-    ``ValueError`` naming ``name``."""
-    if isinstance(value, _BOOL_TYPES) or not isinstance(value, _REAL_TYPES):
-        raise ValueError(f"{name} must be a real number, got {value!r} ({_type_name(value)})")
-    try:
-        return float(value)
-    except OverflowError:
-        raise ValueError(f"{name} = {value!r} is too large for a float") from None
-
-
-def as_integer(name: str, value: Any) -> int:
-    """``value`` as a Python int if it is an integer (Python or numpy, not a bool), else
-    ``ValueError`` naming ``name``."""
-    if isinstance(value, _BOOL_TYPES) or not isinstance(value, _INTEGER_TYPES):
-        raise ValueError(f"{name} must be an integer, got {value!r} ({_type_name(value)})")
-    return int(value)
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ The module has two layers.
   documented order (see :class:`ChaseEnv`) and calls the pure functions with batch shape ``(1,)``.
 
 The batched training engine runs a compiled twin of :func:`step_positions`
-(:mod:`chasebook._numba_step`) that is bitwise the same (tested): it repeats these operations in
+(:mod:`chasebook._numba_world`) that is bitwise the same (tested): it repeats these operations in
 this order and leaves ``cos``, ``sin`` and ``exp`` to NumPy.
 
 References
@@ -39,6 +39,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from chasebook.checks import check_reset_options
 from chasebook.config import ChaseConfig
 
 __all__ = [
@@ -49,7 +50,7 @@ __all__ = [
     "Assessment", "StepOutcome",
     "wrap_position", "minimal_image", "vector_norm", "observations", "distances",
     "uniform_disc_from_uniforms", "apply_move", "move_chasers",
-    "reward_case", "capture_probability", "rewards_from_case", "assess", "reward",
+    "reward_case", "capture_probability", "rewards_from_case", "assess",
     "prey_step", "split_step_uniforms", "initial_positions", "draw_step_randomness",
     "step_positions", "validate_actions", "real_array", "ChaseEnv",
 ]
@@ -444,28 +445,6 @@ def assess(positions: np.ndarray, capture_u: np.ndarray, config: ChaseConfig) ->
     return _assess(_geometry(positions, config.world_size), capture_u, config)
 
 
-def reward(positions: np.ndarray, config: ChaseConfig,
-           rng: np.random.Generator) -> Assessment:
-    """The reward rules of §3.2 of Tamakoshi & Ishii (2002) with the capture draw from ``rng``.
-
-    Parameters
-    ----------
-    positions : array_like, shape (..., 3, 2)
-        Rows ``[prey, A, B]``.
-    config : ChaseConfig
-    rng : numpy.random.Generator
-        One call ``rng.random(batch_shape)`` gives the capture draws.
-
-    Returns
-    -------
-    Assessment
-        As :func:`assess`.  (:class:`ChaseEnv` does not call this: its capture draw is
-        ``u[0]`` of the step's draws, see :func:`draw_step_randomness`.)
-    """
-    p = _check_positions(positions)
-    return assess(p, rng.random(p.shape[:-2]), config)
-
-
 # -------------------------------------------------------------------------------------- prey
 def prey_step(positions: np.ndarray, radius_u: np.ndarray, angle_u: np.ndarray,
               config: ChaseConfig) -> np.ndarray:
@@ -802,14 +781,7 @@ class ChaseEnv:
         """
         if seed is not None:
             self.np_random = _generator(seed)
-        options = {} if options is None else options
-        if not isinstance(options, Mapping):
-            raise TypeError(f"options must be a dict (such as {{'positions': array (3, 2)}}) "
-                            f"or None, got {type(options).__name__} {options!r:.60}")
-        unknown = sorted(str(key) for key in options if key != "positions")
-        if unknown:
-            raise ValueError(f"unknown reset option(s) {unknown}; the only option is "
-                             f"'positions'")
+        options = check_reset_options(options)
         if "positions" in options:
             positions = self._checked_positions(options["positions"])
         else:

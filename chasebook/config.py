@@ -17,17 +17,15 @@ import dataclasses
 import json
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-__all__ = ["ChaseConfig", "FIELD_RULES", "Rule", "check_config", "check_count", "check_seed",
-           "check_seeds", "check_training_budget"]
+from chasebook.checks import check_seed
 
-
-def _fields_doc(cls):
-    return {f.name: f for f in dataclasses.fields(cls)}
+__all__ = ["ChaseConfig", "FIELD_RULES", "Rule", "check_config", "check_count", "check_seeds",
+           "check_training_budget"]
 
 
 @dataclass(frozen=True)
@@ -186,7 +184,7 @@ class ChaseConfig:
 
     def replace(self, **changes: Any) -> "ChaseConfig":
         """A copy with ``changes`` applied (validated)."""
-        unknown = set(changes) - set(_fields_doc(type(self)))
+        unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
         if unknown:
             raise ValueError(f"ChaseConfig has no field(s) {sorted(unknown)}")
         return dataclasses.replace(self, **changes)
@@ -208,7 +206,7 @@ class ChaseConfig:
         if not isinstance(data, Mapping):
             raise ValueError(f"a ChaseConfig is rebuilt from a dict of its fields, got "
                              f"{type(data).__name__}")
-        names = set(_fields_doc(cls))
+        names = {f.name for f in dataclasses.fields(cls)}
         unknown = set(data) - names
         if unknown:
             raise ValueError(f"unknown ChaseConfig field(s) {sorted(map(str, unknown))}")
@@ -453,16 +451,14 @@ def check_count(name: str, value: Any, *, low: int = 1, high: int | None = None,
     return Rule("integer", low, high, reason=reason).check(name, value)
 
 
-def check_seed(name: str, value: Any) -> int:
-    """A seed: a non-negative integer (Python or numpy, not a bool), as a Python int."""
-    return Rule("integer", 0, None).check(name, value)
-
-
 def check_seeds(seeds: Any, name: str = "seeds") -> list[int]:
     """A non-empty sequence of seeds (see :func:`check_seed`), as a list of Python ints."""
     if isinstance(seeds, (str, bytes, Mapping)) or not hasattr(seeds, "__iter__"):
         raise ValueError(f"{name} must be a sequence of non-negative integers, got {seeds!r}")
-    out = [check_seed(f"{name}[{k}]", s) for k, s in enumerate(seeds)]
+    out = []
+    for k, seed in enumerate(seeds):
+        check_seed(seed, f"{name}[{k}]")
+        out.append(int(seed))
     if not out:
         raise ValueError(f"{name} must not be empty")
     return out

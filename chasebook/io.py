@@ -32,9 +32,11 @@ from typing import Any
 
 import numpy as np
 
+from chasebook._version import __version__
 from chasebook.config import ChaseConfig
 from chasebook.ngnet import NGnet
 from chasebook.qlearning import INPUT_DIM, QAgent
+from chasebook.training import TrainResult, snapshot_schedule
 
 __all__ = ["save_agents", "load_agents", "save_result", "load_result", "FORMAT_VERSION"]
 
@@ -336,8 +338,6 @@ def load_agents(path) -> tuple[tuple[QAgent, QAgent], dict[str, Any]]:
 # ----------------------------------------------------------------------------------- results
 def _result_arrays(where: str, arrays: dict, config: ChaseConfig) -> None:
     """Validate a training result's arrays against its configuration."""
-    from chasebook.training import snapshot_schedule
-
     steps = np.asarray(arrays["steps"])
     if steps.ndim != 1 or steps.shape[0] < 1:
         raise ValueError(f"{where}steps must be a non-empty 1-D array, got shape {steps.shape}")
@@ -381,8 +381,6 @@ def _result_arrays(where: str, arrays: dict, config: ChaseConfig) -> None:
 
 def save_result(path, result) -> Path:
     """Save a :class:`chasebook.training.TrainResult` (its arrays are validated first)."""
-    from chasebook.training import TrainResult
-
     if not isinstance(result, TrainResult):
         raise TypeError(f"result must be a TrainResult, got {type(result).__name__}")
     if not isinstance(result.config, ChaseConfig):
@@ -399,8 +397,6 @@ def save_result(path, result) -> Path:
 
 def load_result(path):
     """Load a :class:`chasebook.training.TrainResult` written by :func:`save_result`."""
-    from chasebook.training import TrainResult
-
     arrays, meta = _read(path, "train_result")
     config = _config(meta, path)
     seed = _seed(meta, path, optional=False)
@@ -413,8 +409,6 @@ def load_result(path):
 
 
 def _write(path, kind: str, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> Path:
-    from chasebook import __version__
-
     document = {"kind": kind, "format": FORMAT_VERSION, "chasebook": __version__, **meta}
     return _write_document(path, arrays, document)
 

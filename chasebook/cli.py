@@ -4,7 +4,7 @@
 configuration beside the headline one), writes results (npz, JSON) and figures (PNG, SVG) to
 ``--out`` and prints a summary table.  ``--quick`` is a small budget for tests.
 
-Conventions every subcommand follows (the helpers below are for new subcommands too): arguments
+Conventions every subcommand follows (the functions below serve new subcommands too): arguments
 and paths are checked before any work starts (:func:`output_dir`, :func:`input_file`); a bad
 argument or an unusable file ends with one line ``chasebook: error: ...`` on stderr and exit
 status 2, a file-system failure during the work with status 1, and Ctrl-C with one line

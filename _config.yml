@@ -53,7 +53,7 @@ parse:
 
 #######################################################################################
 html:
-  favicon: ""
+  favicon: book/_static/favicon.svg   # the browser asks for one; without it, a 404
   baseurl: ""
   use_multitoc_numbering: true
   comments:

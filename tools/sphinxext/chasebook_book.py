@@ -19,6 +19,19 @@ Three small jobs that no configuration value of Jupyter Book 1 does:
    Awesome (``_static/scripts/fontawesome.js``), which draws the same ``fa fa-play`` ...
    icons, so the link is removed from HTML outputs of the notebooks; any other external
    resource is left alone for the browser test to report.
+4. **Load the widget manager only where a widget is shown.**  MyST-NB adds the notebook's
+   whole saved widget state, RequireJS and the ipywidgets HTML manager (about 3.6 MB) to a
+   page whenever the notebook metadata holds widget state, even when every widget output was
+   removed (``remove-output``).  After a page is read, the state is cut down to the models
+   that the page's remaining widget views reach; with no view left, state and scripts go.
+5. **No icon font as JavaScript.**  pydata-sphinx-theme puts ``scripts/fontawesome.js``
+   (1.5 MB, turns ``<i class="fa-...">`` into inline SVG) on every page, although its own
+   stylesheet already draws the same icons from the Font Awesome web fonts, which the
+   browser fetches only when an icon is on screen.  The script tag is removed from the
+   written pages (and the build warns if the theme stops writing it the way this expects).
+6. **Downloads and the live form render.**  The ``.ipynb`` offered for download is the
+   executed notebook converted by ``tools/live_chapters.py`` (glued numbers written in,
+   exercises, solutions, listings and citations in forms that JupyterLab shows).
 """
 
 from __future__ import annotations
@@ -148,8 +161,88 @@ def offer_notebook_download(
     context["ipynb_source"] = f"{pagename}.ipynb"
 
 
+WIDGET_STATE = "application/vnd.jupyter.widget-state+json"
+WIDGET_VIEW = "application/vnd.jupyter.widget-view+json"
+_VIEW_SCRIPT = re.compile(
+    r'<script type="' + re.escape(WIDGET_VIEW) + r'">(.*?)</script>', re.S
+)
+_MODEL_REFERENCE = re.compile(r"IPY_MODEL_([0-9a-f]+)")
+
+
+def _reachable_models(state: dict[str, Any], roots: set[str]) -> set[str]:
+    """Model ids reachable from ``roots`` through ``IPY_MODEL_<id>`` references."""
+    seen: set[str] = set()
+    todo = [r for r in roots if r in state]
+    while todo:
+        model = todo.pop()
+        if model in seen:
+            continue
+        seen.add(model)
+        todo += [m for m in _MODEL_REFERENCE.findall(json.dumps(state[model])) if m in state and m not in seen]
+    return seen
+
+
+def prune_widget_state(app: Sphinx, doctree: nodes.document) -> None:
+    """Keep only the widget state (and scripts) that the page's remaining views need."""
+    from myst_nb.sphinx_ import NbMetadataCollector
+
+    docname = app.env.docname
+    js_files = NbMetadataCollector.get_doc_data(app.env).get(docname, {}).get("js_files", {})
+    state_entry = js_files.get("ipywidgets_state")
+    if state_entry is None:
+        return
+    views: set[str] = set()
+    for raw in doctree.findall(nodes.raw):
+        for body in _VIEW_SCRIPT.findall(raw.astext()):
+            try:
+                views.add(json.loads(body)["model_id"])
+            except (ValueError, KeyError, TypeError):
+                continue
+    uri, kwargs = state_entry
+    bundle = json.loads(kwargs["body"])  # "<\/" is JSON for "</"
+    state = bundle.get("state", {})
+    keep = _reachable_models(state, views)
+    if not keep:
+        for key in [k for k in js_files if k.startswith("ipywidgets_")]:
+            del js_files[key]
+        logger.info("%s: no widget shown, widget state and manager dropped", docname)
+        return
+    bundle["state"] = {model: state[model] for model in keep}
+    from myst_nb.core.render import sanitize_script_content
+
+    js_files["ipywidgets_state"] = (uri, {**kwargs, "body": sanitize_script_content(json.dumps(bundle))})
+
+
+FONTAWESOME_SCRIPT = re.compile(
+    r'[ \t]*(<!-- So that users can add custom icons -->\s*)?'
+    r'<script defer src="[^"]*_static/scripts/fontawesome\.js[^"]*"></script>\n?'
+)
+
+
+def drop_fontawesome_script(app: Sphinx, exception: Exception | None) -> None:
+    """Remove the theme's 1.5 MB icon-font script from every written page."""
+    if exception is not None or app.builder.format != "html":
+        return
+    pages = list(Path(app.outdir).rglob("*.html"))
+    removed = 0
+    for page in pages:
+        text = page.read_text(encoding="utf8")
+        stripped, count = FONTAWESOME_SCRIPT.subn("", text)
+        if count:
+            page.write_text(stripped, encoding="utf8")
+            removed += 1
+        elif "fontawesome.js" in text:
+            logger.warning(
+                "%s loads fontawesome.js in a form this extension does not recognise",
+                page.name, type="chasebook", subtype="fontawesome",
+            )
+    logger.info("fontawesome.js script removed from %d of %d pages", removed, len(pages))
+
+
 def setup(app: Sphinx) -> dict[str, Any]:
     app.connect("builder-inited", check_vendored_files)
+    app.connect("doctree-read", prune_widget_state)
+    app.connect("build-finished", drop_fontawesome_script)
     app.connect("doctree-resolved", drop_animation_cdn_stylesheet)
     # after any other source-read handler: keep what the parser gets
     app.connect("source-read", remember_source, priority=900)

@@ -68,8 +68,12 @@ test-browser: book chromium
 bench: install
 	$(PY) -m chasebook.bench
 
-# JupyterLab on the book folder; jupytext opens the MyST .md chapters as notebooks
-# (settings override in the virtualenv only: .md -> "Jupytext Notebook" on double-click).
+# JupyterLab on the live chapters: tools/live_chapters.py writes each chapter to live/ in a
+# form jupyterlab-myst renders (numbers as inline {eval} expressions, exercises, solutions,
+# listings and citations as MyST it knows); a live copy newer than its chapter is kept.
+# jupytext opens the MyST .md files as notebooks (settings override in the virtualenv
+# only: .md -> "Jupytext Notebook" on double-click).
+LIVE_DIR := live
 LAB_OVERRIDES := $(VENV)/share/jupyter/lab/settings/overrides.json
 LAB_ARGS ?= $(if $(filter 0,$(shell id -u)),--allow-root)
 lab: install
@@ -77,7 +81,8 @@ lab: install
 	@test -f $(LAB_OVERRIDES) || printf '%s\n' \
 	  '{"@jupyterlab/docmanager-extension:plugin": {"defaultViewers": {"markdown": "Jupytext Notebook", "myst": "Jupytext Notebook"}}}' \
 	  > $(LAB_OVERRIDES)
-	$(VENV)/bin/jupyter lab $(LAB_ARGS) book/
+	$(PY) tools/live_chapters.py $(LIVE_DIR)
+	$(VENV)/bin/jupyter lab $(LAB_ARGS) $(LIVE_DIR)/
 
 clean:
 	rm -rf _build .pytest_cache

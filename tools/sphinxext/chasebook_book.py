@@ -140,6 +140,19 @@ def merge_sources(app: Sphinx, env: Any, docnames: set[str], other: Any) -> None
     )
 
 
+def _live_chapters():
+    """tools/live_chapters.py, which converts the chapters' Sphinx markup for notebooks."""
+    import importlib.util
+
+    if "live_chapters" not in globals():
+        path = Path(__file__).resolve().parent.parent / "live_chapters.py"
+        spec = importlib.util.spec_from_file_location("chasebook_live_chapters", path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        globals()["live_chapters"] = module
+    return globals()["live_chapters"]
+
+
 def offer_notebook_download(
     app: Sphinx, pagename: str, templatename: str, context: dict[str, Any], doctree: Any
 ) -> None:
@@ -155,6 +168,20 @@ def offer_notebook_download(
             pagename, type="chasebook", subtype="download",
         )
         return
+    import nbformat
+
+    live_chapters = _live_chapters()
+    try:
+        notebook = live_chapters.download_notebook(
+            nbformat.reads(content, as_version=4), Path(app.env.doc2path(pagename))
+        )
+    except Exception as err:  # a glue name or citation key the chapter does not define
+        logger.warning(
+            "%s: its .ipynb download could not be rendered (%s)", pagename, err,
+            type="chasebook", subtype="download",
+        )
+        return
+    content = nbformat.writes(notebook)
     target = Path(app.outdir) / "_sources" / f"{pagename}.ipynb"
     target.parent.mkdir(parents=True, exist_ok=True)
     target.write_text(content, encoding="utf8")

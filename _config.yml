@@ -115,7 +115,8 @@ sphinx:
     html_css_files: [chasebook.css]
     bibtex_bibfiles: [book/references.bib]
     bibtex_reference_style: author_year
-    bibtex_default_style: plain
+    # pybtex's plain entries with author-year labels (tools/sphinxext), as the citations read
+    bibtex_default_style: chasebook_author_year
     # OFFLINE: everything below replaces a CDN default by a file vendored into
     # book/_static/vendor by tools/vendor_static.py (paths relative to _static/).
     mathjax_path: vendor/mathjax/tex-chtml-full.js

@@ -167,18 +167,19 @@ def read_bibliography(path: Path = BIBLIOGRAPHY) -> dict[str, Work]:
 
 
 def cite_text(role: str, keys: list[str], works: dict[str, Work]) -> str:
-    """Author-year text of a citation, as the book prints it (round brackets)."""
+    """Author-year text of a citation, as the book prints it (sphinxcontrib-bibtex's
+    ``author_year`` style: ``[Tamakoshi and Ishii, 2002]``, ``Tamakoshi and Ishii [2002]``)."""
     missing = [k for k in keys if k not in works]
     if missing:
         raise KeyError(f"citation key(s) not in {BIBLIOGRAPHY.name}: {missing}")
     cited = [works[k] for k in keys]
     if role in ("cite:t", "cite:ts"):
-        return "; ".join(f"{_authors(w.authors)} ({w.year})" for w in cited)
+        return "; ".join(f"{_authors(w.authors)} [{w.year}]" for w in cited)
     if role == "cite:author":
         return "; ".join(_authors(w.authors) for w in cited)
     if role == "cite:year":
         return "; ".join(w.year for w in cited)
-    return "(" + "; ".join(f"{_authors(w.authors)}, {w.year}" for w in cited) + ")"
+    return "[" + "; ".join(f"{_authors(w.authors)}, {w.year}" for w in cited) + "]"
 
 
 # --------------------------------------------------------------------------------------
@@ -323,7 +324,7 @@ class Converter:
     def references(self) -> str | None:
         if not self.cited:
             return None
-        items = "\n".join(f"- {self.works[k].reference}" for k in sorted(
+        items = "\n".join(f"- [{_authors(self.works[k].authors)}, {self.works[k].year}] {self.works[k].reference}" for k in sorted(
             self.cited, key=lambda k: (self.works[k].authors, self.works[k].year)))
         return f"## References\n\n{items}"
 

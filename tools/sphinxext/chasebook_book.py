@@ -29,7 +29,10 @@ Three small jobs that no configuration value of Jupyter Book 1 does:
    stylesheet already draws the same icons from the Font Awesome web fonts, which the
    browser fetches only when an icon is on screen.  The script tag is removed from the
    written pages (and the build warns if the theme stops writing it the way this expects).
-6. **Downloads and the live form render.**  The ``.ipynb`` offered for download is the
+6. **Bibliography labels in the citations' style.**  The citations are author-year
+   (``bibtex_reference_style: author_year``); the bibliography uses the same labels
+   (``chasebook_author_year``: pybtex's ``plain`` entries, labelled ``Author and Author, year``).
+7. **Downloads and the live form render.**  The ``.ipynb`` offered for download is the
    executed notebook converted by ``tools/live_chapters.py`` (glued numbers written in,
    exercises, solutions, listings and citations in forms that JupyterLab shows).
 """
@@ -38,6 +41,7 @@ from __future__ import annotations
 
 import json
 import re
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -148,6 +152,7 @@ def _live_chapters():
         path = Path(__file__).resolve().parent.parent / "live_chapters.py"
         spec = importlib.util.spec_from_file_location("chasebook_live_chapters", path)
         module = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = module  # dataclasses look their module up there
         spec.loader.exec_module(module)
         globals()["live_chapters"] = module
     return globals()["live_chapters"]
@@ -266,7 +271,38 @@ def drop_fontawesome_script(app: Sphinx, exception: Exception | None) -> None:
     logger.info("fontawesome.js script removed from %d of %d pages", removed, len(pages))
 
 
+def author_year_label(entry) -> str:
+    """``Tamakoshi and Ishii, 2002``: the label a citation ``[Tamakoshi and Ishii, 2002]`` of
+    sphinxcontrib-bibtex's ``author_year`` reference style prints, so that the bibliography
+    lists each work under the text that cites it (pybtex's ``plain`` style numbers them)."""
+    people = entry.persons.get("author") or entry.persons.get("editor") or []
+    last = [" ".join(p.last_names).replace("{", "").replace("}", "") for p in people]
+    if len(last) > 2:
+        names = f"{last[0]} et al."
+    else:
+        names = " and ".join(last) or entry.key
+    return f"{names}, {entry.fields.get('year', 'n.d.')}"
+
+
+def register_bibliography_style() -> None:
+    """pybtex's ``plain`` style with author-year labels, as ``chasebook_author_year``."""
+    from pybtex.plugin import register_plugin
+    from pybtex.style.formatting.plain import Style as PlainStyle
+    from pybtex.style.labels import BaseLabelStyle
+
+    class AuthorYearLabels(BaseLabelStyle):
+        def format_labels(self, sorted_entries):
+            for entry in sorted_entries:
+                yield author_year_label(entry)
+
+    class AuthorYearStyle(PlainStyle):
+        default_label_style = AuthorYearLabels
+
+    register_plugin("pybtex.style.formatting", "chasebook_author_year", AuthorYearStyle, force=True)
+
+
 def setup(app: Sphinx) -> dict[str, Any]:
+    register_bibliography_style()
     app.connect("builder-inited", check_vendored_files)
     app.connect("doctree-read", prune_widget_state)
     app.connect("build-finished", drop_fontawesome_script)

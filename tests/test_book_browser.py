@@ -13,7 +13,14 @@ index redirect, the search page and the general index) it asserts that
 * every ``<img>`` loaded (``naturalWidth > 0``), and the page shows at least
   ``MIN_FIGURES[page]`` images in its article;
 * every saved ipywidget was rendered by the vendored HTML manager;
-* a notebook page offers its ``.ipynb`` (executed, with outputs) and ``.md`` for download.
+* a notebook page offers its ``.ipynb`` (executed, with outputs) and ``.md`` for download;
+* the page transfers at most ``MAX_PAGE_BYTES`` (everything it requested, images included);
+* its widget manager (RequireJS + the ipywidgets HTML manager) loads only if a widget view is
+  on the page, and no page loads the theme's icon-font script (``fontawesome.js``).
+
+``test_figures_are_not_shrunk`` checks, at a 1280 px window, that every figure in the article
+(dropdowns opened) is drawn at no less than ``MIN_FIGURE_SCALE`` of its natural width: a
+figure made wider than the text column is scaled down, and its lettering with it.
 
 ``test_q_explorer_slider_changes_frame`` checks the Q-explorer fallback of chapter 7.
 Screenshots of the landing page, chapter 6 and chapter 7 go to ``_build/screenshots/`` for a person to
@@ -72,6 +79,14 @@ MIN_FIGURES = {
     "book/08_reproduction_notes": 0,
     "book/bibliography": 0,
 }
+
+# No page may transfer more than this (HTML, scripts, styles, fonts, images: all requests).
+MAX_PAGE_BYTES = 5_000_000
+# A figure is drawn at no less than this fraction of its natural width (its own pixels, or
+# the width its <img> asks for); smaller, and its fonts shrink below what was designed.
+MIN_FIGURE_SCALE = 0.90
+# scripts a page loads only when a widget view is on it
+WIDGET_MANAGER_SCRIPTS = ("require.js", "embed-amd.js")
 
 # Pages written to _build/screenshots/<name>.png
 SCREENSHOT_PAGES = {
@@ -165,6 +180,7 @@ class PageVisit:
         self.external: list[str] = []
         self.failed: list[str] = []
         self.console_errors: list[str] = []
+        self.transferred: dict[str, int] = {}  # url -> bytes (headers + body as sent)
         self.context = browser.new_context(viewport={"width": 1280, "height": 900})
         self.context.route("**/*", self._route)
         self.page = self.context.new_page()
@@ -173,6 +189,7 @@ class PageVisit:
         self.page.on("requestfailed", self._on_failed)
         self.page.on("response", self._on_response)
         self.page.on("console", self._on_console)
+        self.page.on("requestfinished", self._on_finished)
         self.page.on("pageerror", lambda error: self.console_errors.append(f"uncaught: {error}"))
 
     @staticmethod
@@ -197,6 +214,18 @@ class PageVisit:
     def _on_response(self, response):
         if response.status >= 400:
             self.failed.append(f"{response.url}: HTTP {response.status}")
+
+    def _on_finished(self, request):
+        try:
+            sizes = request.sizes()
+        except Exception:  # the page or context went away meanwhile
+            return
+        self.transferred[request.url] = max(0, sizes.get("responseBodySize", 0)) + max(
+            0, sizes.get("responseHeadersSize", 0))
+
+    @property
+    def transferred_bytes(self) -> int:
+        return sum(self.transferred.values())
 
     def _on_console(self, message):
         if message.type == "error":
@@ -260,6 +289,31 @@ IMAGES_PROBE = """async () => {
     width: img.naturalWidth,
     inArticle: !!img.closest('article'),
   }));
+}"""
+
+# open every dropdown (solutions, hidden cells), then measure each visible image in the
+# article: its rendered width against its natural width (or the width its <img> asks for)
+FIGURE_SIZES_PROBE = """async () => {
+  document.querySelectorAll('details').forEach(d => { d.open = true; });
+  document.querySelectorAll('button.toggle-button').forEach(b => {
+    if (b.getAttribute('aria-expanded') === 'false') b.click();
+  });
+  await new Promise(r => setTimeout(r, 300));
+  const imgs = [...document.querySelectorAll('article img')];
+  for (const img of imgs) { img.loading = 'eager'; }
+  await Promise.all(imgs.map(img => img.decode().catch(() => null)));
+  return imgs.map(img => {
+    const rect = img.getBoundingClientRect();
+    const asked = parseFloat(img.getAttribute('width') || '');
+    return {
+      src: (img.getAttribute('src') || '').slice(0, 80),
+      alt: (img.getAttribute('alt') || '').slice(0, 60),
+      natural: img.naturalWidth,
+      intended: asked > 0 ? asked : img.naturalWidth,
+      rendered: rect.width,
+      visible: rect.width > 0 && rect.height > 0,
+    };
+  });
 }"""
 
 STYLESHEETS_PROBE = """() => [...document.styleSheets]
@@ -328,6 +382,17 @@ def test_page(site, visit, page_path):
         page.screenshot(path=str(SCREENSHOTS / f"{SCREENSHOT_PAGES[doc]}.png"), full_page=True)
 
     page.wait_for_load_state("networkidle")
+    if v.transferred_bytes > MAX_PAGE_BYTES:
+        biggest = sorted(v.transferred.items(), key=lambda kv: -kv[1])[:5]
+        problems.append(
+            f"the page transferred {v.transferred_bytes / 1e6:.2f} MB (limit {MAX_PAGE_BYTES / 1e6:.1f} MB); "
+            f"largest: {[(urlsplit(u).path.rsplit('/', 1)[-1], n) for u, n in biggest]}"
+        )
+    manager = [u for u in v.requests if urlsplit(u).path.endswith(WIDGET_MANAGER_SCRIPTS)]
+    if manager and not views:
+        problems.append(f"the widget manager is loaded but no widget is on the page: {manager}")
+    if any(urlsplit(u).path.endswith("fontawesome.js") for u in v.requests):
+        problems.append("the page loads the theme's 1.5 MB icon-font script fontawesome.js")
     if v.external:
         problems.append(f"requests to other hosts than {LOCAL_HOST} (blocked): {sorted(set(v.external))}")
     if v.failed:
@@ -340,9 +405,37 @@ def test_page(site, visit, page_path):
         "maths": maths["count"],
         "images_in_article": shown,
         "widget_views": views,
+        "transferred_bytes": v.transferred_bytes,
         "problems": problems,
     }
     assert not problems, f"{page_path}:\n  " + "\n  ".join(problems)
+
+
+FIGURE_REPORT: dict[str, list[dict]] = {}
+
+
+@pytest.mark.parametrize("doc", [d for d in DOCUMENTS if MIN_FIGURES.get(d, 0) > 0])
+def test_figures_are_not_shrunk(site, visit, doc):
+    """Every figure of the page is drawn at >= MIN_FIGURE_SCALE of its natural width."""
+    v = visit(urljoin(site, f"{doc}.html"))
+    figures = v.page.evaluate(FIGURE_SIZES_PROBE)
+    measured = []
+    for fig in figures:
+        if not fig["visible"] or fig["intended"] <= 0:
+            continue
+        fig["scale"] = round(fig["rendered"] / fig["intended"], 3)
+        measured.append(fig)
+    FIGURE_REPORT[doc] = measured
+    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+    (SCREENSHOTS / "figure-sizes.json").write_text(json.dumps(FIGURE_REPORT, indent=1, sort_keys=True))
+    assert measured, f"{doc}: no visible figure measured"
+    shrunk = [f for f in measured if f["scale"] < MIN_FIGURE_SCALE]
+    assert not shrunk, (
+        f"{doc}: {len(shrunk)} of {len(measured)} figures drawn below {MIN_FIGURE_SCALE:.0%} of their "
+        "natural width (make them for the text column):\n  " + "\n  ".join(
+            f"{f['alt'] or f['src']}: {f['intended']:.0f} px shown at {f['rendered']:.0f} px ({f['scale']:.0%})"
+            for f in shrunk)
+    )
 
 
 def _check_downloads(page, doc: str) -> list[str]:
@@ -373,6 +466,12 @@ def _check_downloads(page, doc: str) -> list[str]:
             problems.append("the downloaded .ipynb is not a notebook with code cells")
         elif not any(cell.get("outputs") for cell in code):
             problems.append("the downloaded .ipynb has no outputs: it is not the executed notebook")
+        markdown = "\n".join("".join(c.get("source", "")) for c in notebook.get("cells", [])
+                             if c.get("cell_type") == "markdown")
+        raw = sorted(set(re.findall(r"\{(glue(?::\w+)?|cite(?::\w+)?|exercise|solution(?:-start|-end)?|"
+                                    r"literalinclude|ref|numref|doc)\}", markdown)))
+        if raw:
+            problems.append(f"the downloaded .ipynb's markdown still has Sphinx markup: {raw}")
         if notebook.get("metadata", {}).get("kernelspec", {}).get("name") != "python3":
             problems.append("the downloaded .ipynb has no python3 kernelspec")
     if not source:

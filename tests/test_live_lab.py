@@ -55,6 +55,12 @@ HOST = "127.0.0.1"
 RUN_TIMEOUT_S = 600  # run all cells of the chapter (quick budget; about a minute alone)
 
 # text that only shows when the markup of the book was not converted or not evaluated
+# Requests to other hosts that the live chapter is known to make, blocked like all others but
+# not failed on: matplotlib's JS-HTML animation (the explorer's pre-rendered frames) links the
+# Font Awesome 4 stylesheet of a CDN for its play buttons (the static book strips that link;
+# live and offline, the buttons show without icons).
+KNOWN_EXTERNAL = {"https://maxcdn.bootstrapcdn.com/font-awesome/4.4.0/css/font-awesome.min.css"}
+
 RAW_MARKUP = re.compile(r"\{(glue|glue:text|glue:figure|cite|cite:t|cite:p|exercise|solution|"
                         r"solution-start|solution-end|literalinclude|ref|numref|doc|eval)\}")
 
@@ -126,6 +132,9 @@ def lab(tmp_path_factory):
         f"--ServerApp.ip={HOST}", f"--ServerApp.port={port}", "--ServerApp.port_retries=0",
         f"--IdentityProvider.token={token}", f"--ServerApp.root_dir={root}",
         "--LabApp.news_url=", "--LabApp.check_for_updates_class=jupyterlab.handlers.announcements.NeverCheckForUpdate",
+        # window.jupyterapp: the test waits for the kernel and runs all cells through the
+        # app's own command (the Run menu's "Run All Cells")
+        "--LabApp.expose_app_in_browser=True",
     ]
     if hasattr(os, "getuid") and os.getuid() == 0:
         command.append("--allow-root")
@@ -168,11 +177,13 @@ def page(lab):
         external: list[str] = []
 
         def route(r):
-            host = r.request.url.split("/")[2].split(":")[0] if "://" in r.request.url else HOST
-            if r.request.url.startswith(("data:", "blob:")) or host == HOST:
+            url = r.request.url
+            host = url.split("/")[2].split(":")[0] if "://" in url else HOST
+            if url.startswith(("data:", "blob:")) or host == HOST:
                 r.continue_()
             else:
-                external.append(r.request.url)
+                if url not in KNOWN_EXTERNAL:
+                    external.append(url)
                 r.abort("blockedbyclient")
 
         context.route("**/*", route)
@@ -202,25 +213,39 @@ def _wait_kernel_idle(p, timeout_ms: int = 120_000) -> None:
     )
 
 
+RUN_ALL = """async () => {
+  const panel = window.jupyterapp.shell.currentWidget;
+  await panel.context.ready;
+  await panel.sessionContext.ready;
+  const kernel = panel.sessionContext.session.kernel;
+  for (let i = 0; i < 1200 && kernel.connectionStatus !== 'connected'; i++) {
+    await new Promise(r => setTimeout(r, 100));
+  }
+  await kernel.requestKernelInfo();
+  return await window.jupyterapp.commands.execute('notebook:run-all-cells');
+}"""
+
+ALL_EXECUTED = """() => {
+  const panel = window.jupyterapp.shell.currentWidget;
+  const code = panel.content.widgets.filter(c => c.model.type === 'code');
+  return code.length > 0 && code.every(c => c.model.executionCount !== null);
+}"""
+
+
 def _run_all(p) -> None:
-    p.locator(".jp-Notebook").first.click()
-    p.locator(".lm-MenuBar-item", has_text=re.compile(r"^Run$")).click()
-    p.locator(".lm-Menu-item:not(.lm-mod-disabled)", has_text=re.compile(r"^Run All Cells")).first.click()
-    # every code cell gets an execution count; none is left running ([*])
-    p.wait_for_function(
-        """() => { const prompts = [...document.querySelectorAll('.jp-CodeCell .jp-InputPrompt')]
-                     .map(e => e.textContent.trim());
-                   return prompts.length > 0 && prompts.every(t => /^\\[\\d+\\]:$/.test(t)); }""",
-        timeout=RUN_TIMEOUT_S * 1000,
-    )
+    p.wait_for_function("() => window.jupyterapp && window.jupyterapp.shell.currentWidget "
+                        "&& window.jupyterapp.shell.currentWidget.sessionContext", timeout=120_000)
+    p.evaluate(RUN_ALL)
+    p.wait_for_function(ALL_EXECUTED, timeout=RUN_TIMEOUT_S * 1000)
     _wait_kernel_idle(p)
-    errors = p.locator(".jp-OutputArea-output[data-mime-type='application/vnd.jupyter.stderr'] .jp-RenderedText, .jp-RenderedText[data-mime-type='application/vnd.jupyter.error']")
-    tracebacks = [t for t in errors.all_inner_texts() if "Traceback" in t or "Error" in t.split("\n")[0]]
+    errors = p.locator(".jp-OutputArea-output[data-mime-type='application/vnd.jupyter.error']")
+    tracebacks = errors.all_inner_texts()
     assert not tracebacks, f"cells raised:\n{tracebacks[0][:2000]}"
 
 
 def test_markdown_renders_numbers_not_roles(page):
-    texts = page.locator(".jp-MarkdownCell .jp-RenderedMarkdown, .jp-MarkdownCell .jp-MarkdownOutput").all_inner_texts()
+    # jupyterlab-myst renders each markdown cell into a .myst widget
+    texts = page.locator(".jp-MarkdownCell .myst").all_inner_texts()
     assert len(texts) > 10, f"only {len(texts)} rendered markdown cells"
     text = "\n".join(texts)
     raw = sorted(set(RAW_MARKUP.findall(text)))

@@ -127,3 +127,15 @@ def test_write_live_keeps_a_copy_newer_than_its_chapter(tmp_path):
     written.write_text(written.read_text() + "\nmy notes\n")
     assert live.write_live(tmp_path, [chapter]) == []
     assert written.read_text().endswith("my notes\n")
+
+
+def test_download_form_is_plain_markdown():
+    chapter = ROOT / "book" / "02_tabular_q.md"
+    import jupytext
+
+    notebook = jupytext.read(chapter)  # not executed: no glued values, so drop the roles
+    converter = live.Converter(chapter.stem, INDEX, WORKS, chapter.parent,
+                               lambda n, s: "1", lambda n: "", plain=True)
+    text = "\n".join(converter.markdown(c.source) for c in notebook.cells if c.cell_type == "markdown")
+    assert "> **Exercise 2.1**" in text and "> **Solution to Exercise 2.1**" in text
+    assert not re.search(r"^(```|:::)\{(admonition|exercise|solution)", text, re.M)

@@ -257,7 +257,8 @@ def test_markdown_renders_numbers_not_roles(page):
     assert frames, "the explorer's frame count and size are not rendered as numbers"
     assert re.search(r"Exercise 7\.1", text), "exercises are not shown as 'Exercise 7.k'"
     assert "Tamakoshi and Ishii [2002]" in text, "the citation is not rendered as author-year text"
-    assert re.search(r"References\s+\[Tamakoshi and Ishii, 2002\]", text), "no reference list"
+    assert re.search(r"References.{0,40}?\[Tamakoshi and Ishii, 2002\] Tamakoshi, H\.", text, re.S), \
+        "no reference list"
 
 
 def _explorer_image_src(p) -> str:

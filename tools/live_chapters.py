@@ -14,11 +14,12 @@ sources stay as they are (the book needs them); this module converts them:
   markdown cell is run (after the code cells that glue the value); a first, collapsed cell
   records every glued value (and shows glued figures where they are drawn).
 * **download form** (:func:`download_notebook`, the ``.ipynb`` of the book's download menu):
-  the executed notebook, with every glued number written into the text as the book shows it
-  and every glued figure attached to its markdown cell as a picture.
+  the executed notebook, with every glued number written into the text as the book shows it,
+  every glued figure attached to its markdown cell as a picture, and plain Markdown only
+  (boxes as block quotes), so that any notebook viewer renders it.
 
-In both, exercises and solutions become titled admonitions (``Exercise 2.1``, ``Solution to
-Exercise 2.1``, numbered as in the book), listings become code blocks holding the included
+In both, exercises and solutions get their titles (``Exercise 2.1``, ``Solution to Exercise
+2.1``, numbered as in the book; MyST admonitions in the live form), listings become code blocks holding the included
 code (read by Sphinx's own ``literalinclude`` reader), citations become author-year text with
 a reference list at the end of the chapter, and cross-references become their text (links
 for whole chapters).  Everything else (maths, tables, admonitions, dropdowns) is MyST that
@@ -185,6 +186,10 @@ def cite_text(role: str, keys: list[str], works: dict[str, Work]) -> str:
 # --------------------------------------------------------------------------------------
 # markdown conversion
 
+# directives shown as a titled box in plain Markdown (title: the argument, or this)
+ADMONITIONS = {"admonition": "Note", "note": "Note", "tip": "Tip", "hint": "Hint", "important": "Important",
+               "warning": "Warning", "caution": "Caution", "attention": "Attention", "danger": "Danger",
+               "error": "Error", "seealso": "See also", "dropdown": "Details", "topic": "Topic"}
 ROLE = re.compile(r"\{(?P<role>[a-z][\w:+-]*)\}`(?P<content>[^`]*)`")
 DIRECTIVE_OPEN = re.compile(r"^(?P<fence>`{3,}|:{3,})\{(?P<name>[\w:-]+)\}\s*(?P<argument>.*)$")
 
@@ -201,7 +206,17 @@ class Converter:
     source_dir: Path
     glue_role: Callable[[str, str], str]
     glue_figure: Callable[[str], str]
+    plain: bool = False  # plain Markdown boxes (any notebook viewer) instead of MyST admonitions
     cited: list[str] = field(default_factory=list)
+
+    def box(self, fence: str, title: str, body: str, kind: str = "note", dropdown: bool = False) -> str:
+        """A titled box: a MyST admonition, or (plain) a block quote with a bold title."""
+        if self.plain:
+            lines = [f"**{title}**", ""] + (body.split("\n") if body else [])
+            return "\n".join(("> " + line).rstrip() for line in lines)
+        outer = "`" * max(4, len(fence)) if fence.startswith("`") else fence
+        classes = f"{kind} dropdown" if dropdown else kind
+        return f"{outer}{{admonition}} {title}\n:class: {classes}\n{body}\n{outer}"
 
     # roles ---------------------------------------------------------------------------
     def role(self, match: re.Match) -> str:
@@ -238,20 +253,21 @@ class Converter:
 
     # directives ----------------------------------------------------------------------
     def directive(self, name: str, argument: str, options: dict[str, str], body: str, fence: str) -> str:
-        outer = "`" * max(4, len(fence)) if fence.startswith("`") else fence
         if name == "exercise":
             label = options.get("label")
             title = self.index.targets[label].text if label in self.index.targets else "Exercise"
             if argument:
                 title += f" ({self.roles(argument)})"
-            return f"{outer}{{admonition}} {title}\n:class: note\n{self.markdown(body)}\n{outer}"
+            return self.box(fence, title, self.markdown(body))
         if name in ("solution", "solution-start"):
             target = self.index.targets.get(argument.strip())
             title = f"Solution to {target.text}" if target else "Solution"
             if name == "solution":
-                return f"{outer}{{admonition}} {title}\n:class: tip dropdown\n{self.markdown(body)}\n{outer}"
-            return (f"{outer}{{admonition}} {title}\n:class: tip\n"
-                    f"The cells below, down to the next exercise or section, work it out.\n{outer}")
+                return self.box(fence, title, self.markdown(body), "tip", dropdown=True)
+            return self.box(fence, title, "The cells below, down to the next exercise or section, work it out.", "tip")
+        if self.plain and name in ADMONITIONS:
+            title = self.roles(argument) if argument else ADMONITIONS[name]
+            return self.box(fence, title, self.markdown(body))
         if name == "solution-end":
             return ""
         if name == "literalinclude":
@@ -447,7 +463,7 @@ def download_notebook(executed, source: Path, index: BookIndex | None = None,
                 return f"![{name}](attachment:{name}.{suffix})"
         raise KeyError(f"{source.name}: nothing glued as {name!r} with an image")
 
-    converter = Converter(source.stem, index, works, source.parent, glue_role, glue_figure)
+    converter = Converter(source.stem, index, works, source.parent, glue_role, glue_figure, plain=True)
     kept = []
     for cell in notebook.cells:
         if cell.cell_type == "markdown":

@@ -61,9 +61,10 @@ test-notebooks: install
 	$(PY) tools/notebooks.py $(NBVAL_DIR)
 	CHASEBOOK_QUICK=1 $(PY) -m pytest $(NBVAL_DIR) --nbval-lax --nbval-current-env -p no:cacheprovider
 
-# the built pages in headless Chromium only; screenshots go to _build/screenshots/
+# the built pages in headless Chromium, and chapter 7 run live in JupyterLab in the same
+# browser; screenshots and a report of sizes go to _build/screenshots/
 test-browser: book chromium
-	CHASEBOOK_REQUIRE_BOOK=1 $(PY) -m pytest -m browser tests/test_book_browser.py
+	CHASEBOOK_REQUIRE_BOOK=1 $(PY) -m pytest -m browser tests/test_book_browser.py tests/test_live_lab.py
 
 bench: install
 	$(PY) -m chasebook.bench

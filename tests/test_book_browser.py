@@ -305,7 +305,10 @@ FIGURE_SIZES_PROBE = """async () => {
   return imgs.map(img => {
     const rect = img.getBoundingClientRect();
     const asked = parseFloat(img.getAttribute('width') || '');
+    const caption = img.closest('figure')?.querySelector('figcaption')?.innerText;
+    const section = img.closest('section')?.querySelector('h1, h2, h3, h4')?.textContent;
     return {
+      where: ((caption || '').trim().slice(0, 70) || `in "${(section || '?').replace('#', '').trim()}"`),
       src: (img.getAttribute('src') || '').slice(0, 80),
       alt: (img.getAttribute('alt') || '').slice(0, 60),
       natural: img.naturalWidth,
@@ -433,7 +436,8 @@ def test_figures_are_not_shrunk(site, visit, doc):
     assert not shrunk, (
         f"{doc}: {len(shrunk)} of {len(measured)} figures drawn below {MIN_FIGURE_SCALE:.0%} of their "
         "natural width (make them for the text column):\n  " + "\n  ".join(
-            f"{f['alt'] or f['src']}: {f['intended']:.0f} px shown at {f['rendered']:.0f} px ({f['scale']:.0%})"
+            f"{f['where']} ({f['src'].rsplit('/', 1)[-1][:12]}): {f['intended']:.0f} px shown at "
+            f"{f['rendered']:.0f} px ({f['scale']:.0%})"
             for f in shrunk)
     )
 

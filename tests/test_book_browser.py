@@ -518,3 +518,33 @@ def test_q_explorer_slider_changes_frame(site, visit):
         assert frame.evaluate("img => img.naturalWidth") > 0
     assert not v.console_errors, f"console errors: {v.console_errors}"
     assert not v.external, f"requests to other hosts: {v.external}"
+
+
+def _plain(text: str, markup: bool = True) -> str:
+    """Text as a reader sees it (of HTML if ``markup``), to compare docstrings with table cells."""
+    import html as html_module
+
+    if markup:
+        text = html_module.unescape(re.sub(r"<[^>]+>", "", text))
+    for a, b in (("’", "'"), ("‘", "'"), ("“", '"'), ("”", '"'), ("`", ""), ("*", ""), ("\\|", "|")):
+        text = text.replace(a, b)
+    return " ".join(text.split())
+
+
+def test_open_choice_table_shows_every_docstring_in_full():
+    """Chapter 8's table of open choices shows each field's whole docstring (a `|` in it,
+    as in |a|, must not end the cell and cut the rest of the row)."""
+    page = HTML / "book" / "08_reproduction_notes.html"
+    if not page.is_file():
+        _unavailable(f"{page} was not built")
+    from chasebook import ChaseConfig
+
+    docs = ChaseConfig.field_docs()
+    rows = {}
+    for row in re.findall(r"<tr[^>]*>(.*?)</tr>", page.read_text(encoding="utf8"), re.S):
+        cells = re.findall(r"<t[dh][^>]*>(.*?)</t[dh]>", row, re.S)
+        if len(cells) >= 4 and _plain(cells[1]) in docs:
+            rows[_plain(cells[1])] = _plain(cells[3])
+    assert rows, "chapter 8 shows no table of ChaseConfig fields"
+    cut = [name for name, shown in rows.items() if _plain(docs[name], markup=False) not in shown]
+    assert not cut, f"rows whose docstring is not shown in full: {cut}"

@@ -332,6 +332,16 @@ WIDGETS_RENDERED = """n => document.querySelectorAll('.widget-subarea > .jupyter
 # tests
 
 
+def test_landing_redirect_names_the_favicon():
+    """index.html (a redirect written by Jupyter Book) links the icon too."""
+    index = HTML / "index.html"
+    if not index.is_file():
+        _unavailable(f"{HTML} is not built: run `make book` first")
+    link = re.search(r'<link rel="icon" href="([^"]+)"', index.read_text(encoding="utf8"))
+    assert link, "index.html has no <link rel=\"icon\">: a browser asks for /favicon.ico, a 404"
+    assert (HTML / link.group(1)).is_file(), f"index.html's icon {link.group(1)} is not in the build"
+
+
 def test_every_chapter_has_a_figure_minimum():
     missing = [doc for doc in DOCUMENTS if doc not in MIN_FIGURES]
     assert not missing, f"add these _toc.yml documents to MIN_FIGURES: {missing}"
@@ -396,6 +406,16 @@ def test_page(site, visit, page_path):
         problems.append(f"the widget manager is loaded but no widget is on the page: {manager}")
     if any(urlsplit(u).path.endswith("fontawesome.js") for u in v.requests):
         problems.append("the page loads the theme's 1.5 MB icon-font script fontawesome.js")
+    icon = page.evaluate("() => { const l = document.querySelector('link[rel~=\"icon\"]'); return l && l.href; }")
+    if not icon:
+        problems.append("no <link rel=\"icon\">: the browser asks for /favicon.ico, a 404")
+    else:
+        try:
+            with urllib.request.urlopen(icon, timeout=30) as response:
+                if response.status != 200:
+                    problems.append(f"the favicon {icon} answers HTTP {response.status}")
+        except OSError as err:
+            problems.append(f"the favicon {icon} does not load: {err}")
     if v.external:
         problems.append(f"requests to other hosts than {LOCAL_HOST} (blocked): {sorted(set(v.external))}")
     if v.failed:

@@ -113,6 +113,9 @@ sphinx:
     # _static/ would be added to every page by Jupyter Book; book/_static is not)
     html_static_path: [book/_static]
     html_css_files: [chasebook.css]
+    # copied to the top of the site: favicon.ico, which a browser asks for on a page without
+    # <link rel="icon"> (the landing redirect index.html); the pages link favicon.svg
+    html_extra_path: [book/_extra]
     bibtex_bibfiles: [book/references.bib]
     bibtex_reference_style: author_year
     # pybtex's plain entries with author-year labels (tools/sphinxext), as the citations read

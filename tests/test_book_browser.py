@@ -332,14 +332,15 @@ WIDGETS_RENDERED = """n => document.querySelectorAll('.widget-subarea > .jupyter
 # tests
 
 
-def test_landing_redirect_names_the_favicon():
-    """index.html (a redirect written by Jupyter Book) links the icon too."""
-    index = HTML / "index.html"
-    if not index.is_file():
+def test_site_has_a_favicon_ico():
+    """/favicon.ico, which a browser asks for on the landing redirect (index.html, written by
+    Jupyter Book without a <link rel="icon">), is an icon, not a 404."""
+    icon = HTML / "favicon.ico"
+    if not (HTML / "index.html").is_file():
         _unavailable(f"{HTML} is not built: run `make book` first")
-    link = re.search(r'<link rel="icon" href="([^"]+)"', index.read_text(encoding="utf8"))
-    assert link, "index.html has no <link rel=\"icon\">: a browser asks for /favicon.ico, a 404"
-    assert (HTML / link.group(1)).is_file(), f"index.html's icon {link.group(1)} is not in the build"
+    assert icon.is_file(), "no favicon.ico at the top of the built site"
+    data = icon.read_bytes()
+    assert data[:4] == b"\x00\x00\x01\x00" and data[22:26] == b"\x89PNG", "favicon.ico is not a PNG icon"
 
 
 def test_every_chapter_has_a_figure_minimum():
@@ -406,10 +407,12 @@ def test_page(site, visit, page_path):
         problems.append(f"the widget manager is loaded but no widget is on the page: {manager}")
     if any(urlsplit(u).path.endswith("fontawesome.js") for u in v.requests):
         problems.append("the page loads the theme's 1.5 MB icon-font script fontawesome.js")
-    icon = page.evaluate("() => { const l = document.querySelector('link[rel~=\"icon\"]'); return l && l.href; }")
-    if not icon:
+    # (the landing redirect has no icon link of its own: test_site_has_a_favicon_ico)
+    icon = None if doc == "index" else page.evaluate(
+        "() => { const l = document.querySelector('link[rel~=\"icon\"]'); return l ? l.href : ''; }")
+    if icon == "":
         problems.append("no <link rel=\"icon\">: the browser asks for /favicon.ico, a 404")
-    else:
+    elif icon:
         try:
             with urllib.request.urlopen(icon, timeout=30) as response:
                 if response.status != 200:

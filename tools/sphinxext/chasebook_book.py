@@ -32,8 +32,7 @@ Three small jobs that no configuration value of Jupyter Book 1 does:
 6. **Bibliography labels in the citations' style.**  The citations are author-year
    (``bibtex_reference_style: author_year``); the bibliography uses the same labels
    (``chasebook_author_year``: pybtex's ``plain`` entries, labelled ``Author and Author, year``).
-7. **A favicon on every page**, the landing redirect ``index.html`` included.
-8. **Downloads and the live form render.**  The ``.ipynb`` offered for download is the
+7. **Downloads and the live form render.**  The ``.ipynb`` offered for download is the
    executed notebook converted by ``tools/live_chapters.py`` (glued numbers written in,
    exercises, solutions, listings and citations in forms that JupyterLab shows).
 """
@@ -302,27 +301,11 @@ def register_bibliography_style() -> None:
     register_plugin("pybtex.style.formatting", "chasebook_author_year", AuthorYearStyle, force=True)
 
 
-def link_favicon_from_redirect(app: Sphinx, exception: Exception | None) -> None:
-    """Give Jupyter Book's landing redirect (``index.html``) the book's icon too: a page
-    without ``<link rel="icon">`` makes the browser ask for ``/favicon.ico`` (a 404)."""
-    if exception is not None or app.builder.format != "html" or not app.config.html_favicon:
-        return
-    index = Path(app.outdir) / "index.html"
-    if not index.is_file():
-        return
-    text = index.read_text(encoding="utf8")
-    if 'rel="icon"' in text:
-        return
-    icon = f'<link rel="icon" href="_static/{Path(app.config.html_favicon).name}" />\n'
-    index.write_text(icon + text, encoding="utf8")
-
-
 def setup(app: Sphinx) -> dict[str, Any]:
     register_bibliography_style()
     app.connect("builder-inited", check_vendored_files)
     app.connect("doctree-read", prune_widget_state)
     app.connect("build-finished", drop_fontawesome_script)
-    app.connect("build-finished", link_favicon_from_redirect)
     app.connect("doctree-resolved", drop_animation_cdn_stylesheet)
     # after any other source-read handler: keep what the parser gets
     app.connect("source-read", remember_source, priority=900)

@@ -12,7 +12,8 @@ STAMP := $(VENV)/.chasebook-installed
 JB_FLAGS ?= --all -W -n --keep-going
 CHROMIUM ?= /usr/bin/chromium
 
-.PHONY: all install vendor book test test-unit test-notebooks test-browser chromium bench lab clean
+.PHONY: all install vendor book test test-unit test-notebooks test-browser chromium bench lab clean \
+        reliability
 
 all: book
 
@@ -50,10 +51,14 @@ chromium:
 # when the book or Chromium is missing.
 # The chapters run as notebooks under nbval (quick budget, asserts in cells), in the same
 # pytest session as the unit, property and browser tests.
+# Property tests run under the derandomised Hypothesis profile "ci" (tests/conftest.py), so a
+# correct tree always passes; HYPOTHESIS_PROFILE=dev searches with random examples instead.
 NBVAL_DIR := book/_nbval
+HYPOTHESIS_PROFILE ?= ci
 test: book chromium
 	$(PY) tools/notebooks.py $(NBVAL_DIR)
 	CHASEBOOK_REQUIRE_BOOK=1 CHASEBOOK_QUICK=1 $(PY) -m pytest tests $(NBVAL_DIR) \
+	  --hypothesis-profile=$(HYPOTHESIS_PROFILE) \
 	  --nbval-lax --nbval-current-env --nbval-cell-timeout=900 -p no:cacheprovider
 	$(PY) -m chasebook.bench --quick
 	$(PY) -m chasebook.bench --sweep --quick
@@ -62,15 +67,24 @@ test-notebooks: install
 	$(PY) tools/notebooks.py $(NBVAL_DIR)
 	CHASEBOOK_QUICK=1 $(PY) -m pytest $(NBVAL_DIR) --nbval-lax --nbval-current-env -p no:cacheprovider
 
-# the built pages in headless Chromium only; screenshots go to _build/screenshots/
+# the built pages in headless Chromium, and chapter 7 run live in JupyterLab in the same
+# browser; screenshots and a report of sizes go to _build/screenshots/
 test-browser: book chromium
-	CHASEBOOK_REQUIRE_BOOK=1 $(PY) -m pytest -m browser tests/test_book_browser.py
+	CHASEBOOK_REQUIRE_BOOK=1 $(PY) -m pytest -m browser tests/test_book_browser.py tests/test_live_lab.py
 
 bench: install
 	$(PY) -m chasebook.bench
 
-# JupyterLab on the book folder; jupytext opens the MyST .md chapters as notebooks
-# (settings override in the virtualenv only: .md -> "Jupytext Notebook" on double-click).
+# the bad-input table: config, environment, files (every single-bit flip), CLI
+reliability: install
+	$(PY) tools/reliability_table.py
+
+# JupyterLab on the live chapters: tools/live_chapters.py writes each chapter to live/ in a
+# form jupyterlab-myst renders (numbers as inline {eval} expressions, exercises, solutions,
+# listings and citations as MyST it knows); a live copy newer than its chapter is kept.
+# jupytext opens the MyST .md files as notebooks (settings override in the virtualenv
+# only: .md -> "Jupytext Notebook" on double-click).
+LIVE_DIR := live
 LAB_OVERRIDES := $(VENV)/share/jupyter/lab/settings/overrides.json
 LAB_ARGS ?= $(if $(filter 0,$(shell id -u)),--allow-root)
 lab: install
@@ -78,7 +92,8 @@ lab: install
 	@test -f $(LAB_OVERRIDES) || printf '%s\n' \
 	  '{"@jupyterlab/docmanager-extension:plugin": {"defaultViewers": {"markdown": "Jupytext Notebook", "myst": "Jupytext Notebook"}}}' \
 	  > $(LAB_OVERRIDES)
-	$(VENV)/bin/jupyter lab $(LAB_ARGS) book/
+	$(PY) tools/live_chapters.py $(LIVE_DIR)
+	$(VENV)/bin/jupyter lab $(LAB_ARGS) $(LIVE_DIR)/
 
 clean:
 	rm -rf _build .pytest_cache

@@ -416,7 +416,7 @@ def test_cli_sweep_parser_errors_are_one_line(capsys):
 
 @pytest.mark.parametrize("args, message", [
     (["--set", "etaa=0.1"], "no field 'etaa'"),
-    (["--set", "eta=2"], "eta must lie in (0, 1]"),
+    (["--set", "eta=2"], "grid cell 'eta=2.0': ChaseConfig.eta"),
     (["--set", "eta=0.1", "--set", "eta=0.2"], "given twice"),
     (["--set", "anneal=maybe"], "True or False"),
     (["--seeds", "5-2"], "empty"),

@@ -66,7 +66,7 @@ The store
 One directory::
 
     manifest.json                 written first: grid, seeds, evaluation settings, package
-                                  version, a hash of all of it
+                                  version, npz file format, a hash of all of it
     trials/<config_hash>/seed<S>.result.npz   the TrainResult (save_result's format)
     trials/<config_hash>/seed<S>.agents.npz   the trained chasers (save_agents' format)
     trials/<config_hash>/seed<S>.json         the row, with the SHA-256 of both npz files and
@@ -79,7 +79,8 @@ run leaves either the old state or the complete new file.  On a rerun a trial is
 if its row parses, its checksums match, it belongs to this grid and seed, and both npz files
 exist with the recorded SHA-256; anything else is recomputed.  A store whose manifest differs
 (another grid, seeds, evaluation, or package version) is refused with a ``ValueError`` naming
-the difference.
+the difference.  Only the calling process writes the store (workers return their results), so
+the workers of a cluster need no shared disk; run one sweep at a time per store.
 """
 
 from __future__ import annotations
@@ -435,8 +436,10 @@ class SweepStore:
     def make_manifest(grid: Grid, seeds, eval_episodes: int, eval_seed: int,
                       window: int) -> dict[str, Any]:
         from chasebook._version import __version__
+        from chasebook.io import FORMAT_VERSION
 
         body = {"kind": "chasebook-sweep", "format": STORE_FORMAT, "chasebook": __version__,
+                "npz_format": FORMAT_VERSION,
                 "grid": grid.to_dict(), "cell_hashes": list(grid.hashes),
                 "seeds": sorted(int(s) for s in seeds), "eval_episodes": int(eval_episodes),
                 "eval_seed": int(eval_seed), "window": int(window)}
@@ -472,6 +475,7 @@ class SweepStore:
         if existing.get("hash") == manifest["hash"] and existing == manifest:
             return
         what = {"format": "store format", "chasebook": "package version",
+                "npz_format": "npz file format",
                 "grid": "grid", "cell_hashes": "grid", "seeds": "seeds",
                 "eval_episodes": "evaluation episodes", "eval_seed": "evaluation seed",
                 "window": "window"}

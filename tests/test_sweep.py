@@ -223,6 +223,11 @@ def test_a_store_of_another_package_version_is_refused(tmp_path):
     (store / "manifest.json").write_text(json.dumps(manifest))
     with pytest.raises(ValueError, match="package version.*0.0.1"):
         run_sweep(grid, [0], store=store, workers=1, eval_episodes=2)
+    manifest["chasebook"], manifest["npz_format"] = SweepStore.make_manifest(
+        grid, [0], 2, 2002, 10)["chasebook"], 1
+    (store / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(ValueError, match="npz file format"):
+        run_sweep(grid, [0], store=store, workers=1, eval_episodes=2)
 
 
 def test_a_directory_that_is_not_a_store_is_refused(tmp_path):

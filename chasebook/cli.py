@@ -463,8 +463,8 @@ def _option_int(option: str, text, lowest: int):
     if text is None:
         return None
     try:
-        value = int(text)
-    except ValueError:
+        value = _integer(str(text), option)          # decimal digits only, as elsewhere
+    except argparse.ArgumentTypeError:
         value = None
     if value is None or value < lowest:
         kind = "positive" if lowest > 0 else "non-negative"

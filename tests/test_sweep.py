@@ -428,6 +428,7 @@ def test_cli_sweep_parser_errors_are_one_line(capsys):
     (["--episodes", "0"], "--episodes must be a positive integer"),
     (["--episodes", "5"], "window"),
     (["--workers", "x"], "--workers"),
+    (["--workers", "1_0"], "--workers"),
     (["--eval-seed", "-1"], "--eval-seed"),
     (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "exclude"),
 ])

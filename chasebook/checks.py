@@ -78,7 +78,8 @@ def check_reset_options(options: Any, allowed: tuple[str, ...] = ("positions",))
     are all ``allowed``."""
     options = {} if options is None else options
     if not isinstance(options, Mapping):
-        raise TypeError(f"options must be a dict or None, got {type(options).__name__}")
+        raise TypeError(f"options must be a dict (keys {', '.join(repr(a) for a in allowed)}) "
+                        f"or None, got {type(options).__name__} {options!r:.60}")
     unknown = sorted(str(key) for key in options if key not in allowed)
     if unknown:
         raise ValueError(f"unknown reset option(s) {unknown}; the only option"

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from chasebook.config import ChaseConfig
-from chasebook.io import FORMAT_VERSION, load_agents, load_result, save_agents, save_result
+from chasebook.io import (FORMAT_VERSION, _npy_bytes, _write_document, _write_members,
+                          load_agents, load_result, save_agents, save_result)
 from chasebook.qlearning import QAgent
 from chasebook.training import train
 
@@ -39,10 +40,9 @@ def read_npz(path) -> tuple[dict, dict]:
 
 
 def write_npz(path, arrays, meta) -> None:
-    payload = dict(arrays)
-    payload["__meta__"] = np.frombuffer(json.dumps(meta).encode(), np.uint8)
-    with open(path, "wb") as fh:
-        np.savez(fh, **payload)
+    """A file with these arrays and metadata and a valid checksum (as a deliberate edit would
+    make), so that the content checks behind the checksum are tested."""
+    _write_document(path, arrays, meta)
 
 
 # ------------------------------------------------------------------------------ round trips
@@ -105,7 +105,7 @@ def test_missing_file(tmp_path):
         load_agents(tmp_path / "nothing.npz")
     with pytest.raises(ValueError, match="no such file"):
         load_result(tmp_path / "nothing.npz")
-    with pytest.raises(ValueError, match="no such file"):
+    with pytest.raises(ValueError, match="is a directory"):
         load_agents(tmp_path)                              # a directory is not a file
 
 
@@ -205,13 +205,31 @@ def test_plain_npz_without_metadata(tmp_path):
         load_agents(path)
 
 
-def test_corrupted_metadata_text(tmp_path, agents):
+def test_a_file_without_checksum_is_refused(tmp_path, agents):
+    """The same members written by np.savez (no digest): refused, not trusted."""
     path = save_agents(tmp_path / "a.npz", agents, CFG)
-    arrays, _ = read_npz(path)
+    arrays, meta = read_npz(path)
     payload = dict(arrays)
-    payload["__meta__"] = np.frombuffer(b"{not json", np.uint8)
+    payload["__meta__"] = np.frombuffer(json.dumps(meta).encode(), np.uint8)
     with open(path, "wb") as fh:
         np.savez(fh, **payload)
+    with pytest.raises(ValueError, match="no checksum"):
+        load_agents(path)
+    payload["__meta__"] = np.frombuffer(json.dumps({**meta, "format": 1}).encode(), np.uint8)
+    with open(path, "wb") as fh:
+        np.savez(fh, **payload)
+    with pytest.raises(ValueError, match="version 1 carries no checksum"):
+        load_agents(path)
+
+
+@pytest.mark.parametrize("meta_bytes", [b"{not json", b"\xff\xfe", b'{"kind": NaN}', b"[" * 5000],
+                         ids=["not-json", "not-utf8", "nan-constant", "deep"])
+def test_corrupted_metadata_text(tmp_path, agents, meta_bytes):
+    path = save_agents(tmp_path / "a.npz", agents, CFG)
+    arrays, _ = read_npz(path)
+    members = {f"{k}.npy": _npy_bytes(v) for k, v in arrays.items()}
+    members["__meta__.npy"] = _npy_bytes(np.frombuffer(meta_bytes, np.uint8))
+    _write_members(path, members)
     with pytest.raises(ValueError, match="corrupted metadata"):
         load_agents(path)
 
@@ -236,8 +254,8 @@ def test_config_with_changed_n_units(tmp_path, agents):
     ("A_centres", np.zeros((10, 5)), r"agent A centres has shape \(10, 5\)"),
     ("B_alphas", np.ones(9), r"agent B alphas has shape \(9,\)"),
     ("B_weights", np.zeros((10, 2)), r"agent B weights has shape \(10, 2\)"),
-    ("A_alphas", -np.ones(10), "agent A: alphas"),          # right shape, not positive
-    ("A_weights", np.full((10, 1), np.nan), "agent A: weights must be finite"),
+    ("A_alphas", -np.ones(10), "agent A alphas must be positive"),    # right shape, not positive
+    ("A_weights", np.full((10, 1), np.nan), "agent A weights must be finite"),
 ])
 def test_arrays_that_do_not_fit_the_config(tmp_path, agents, key, array, match):
     path = save_agents(tmp_path / "a.npz", agents, CFG)
@@ -319,3 +337,108 @@ def test_metadata_of_the_wrong_structure(tmp_path, result, edit):
 def test_save_agents_needs_two_agents(tmp_path, agents):
     with pytest.raises(ValueError, match="two agents"):
         save_agents(tmp_path / "a.npz", agents[:1], CFG)
+
+
+# --------------------------------------------------------------- checksum and content checks
+def test_single_bit_flips_of_the_metadata_member_are_detected_or_harmless(tmp_path, agents):
+    """Flip each bit of the first 40 compressed bytes of a member (here __meta__): every load
+    raises ValueError (zip CRC or the SHA-256 digest), except flips that leave the content
+    intact -- bit 0 of the first byte is deflate's 'last block' flag, and a stream whose only
+    block lost it still inflates to the same bytes."""
+    path = save_agents(tmp_path / "a.npz", agents, CFG)
+    raw = path.read_bytes()
+    start = raw.find(b"__meta__.npy") + len("__meta__.npy")
+    target = tmp_path / "flipped.npz"
+    detected = 0
+    for offset in range(start, start + 40):
+        for bit in range(8):
+            damaged = bytearray(raw)
+            damaged[offset] ^= 1 << bit
+            target.write_bytes(bytes(damaged))
+            try:
+                (a, b), meta = load_agents(target)
+            except ValueError:
+                detected += 1
+                continue
+            assert meta["config"] == CFG and meta["seed"] is None
+            for loaded, original in zip((a, b), agents):
+                for key in ("centres", "alphas", "weights"):
+                    assert np.array_equal(getattr(loaded.net, key), getattr(original.net, key))
+    assert detected >= 300
+
+
+def test_bytes_after_the_archive_are_refused(tmp_path, agents):
+    path = save_agents(tmp_path / "a.npz", agents, CFG)
+    path.write_bytes(path.read_bytes() + b"\0")
+    with pytest.raises(ValueError, match="after the end"):
+        load_agents(path)
+
+
+def test_a_config_with_missing_fields_is_refused(tmp_path, agents):
+    path = save_agents(tmp_path / "a.npz", agents, CFG)
+    arrays, meta = read_npz(path)
+    config = {k: v for k, v in meta["config"].items() if k != "rho"}
+    write_npz(path, arrays, {**meta, "config": config})
+    with pytest.raises(ValueError, match=r"\['rho'\] missing"):
+        load_agents(path)
+
+
+@pytest.mark.parametrize("key, make, match", [
+    ("A_centres", lambda a: a.astype(complex), "float64"),
+    ("A_centres", lambda a: a.astype(str), "float64"),
+    ("A_centres", lambda a: a > 0, "float64"),
+    ("B_weights", lambda a: a.astype(np.float32), "float64"),
+])
+def test_arrays_of_the_wrong_dtype_are_refused(tmp_path, agents, key, make, match):
+    path = save_agents(tmp_path / "a.npz", agents, CFG)
+    arrays, meta = read_npz(path)
+    write_npz(path, {**arrays, key: make(arrays[key])}, meta)
+    with pytest.raises(ValueError, match=match):
+        load_agents(path)
+
+
+@pytest.mark.parametrize("edit, match", [
+    (lambda r: {"steps": np.full_like(r["steps"], CFG.max_steps + 1)}, "max_steps"),
+    (lambda r: {"returns": np.full_like(r["returns"], np.nan)}, "returns must be finite"),
+    (lambda r: {"eta": -r["eta"]}, "eta must lie"),
+    (lambda r: {"snapshot_episodes": r["snapshot_episodes"] + 1}, "snapshot_episodes"),
+    (lambda r: {"snapshot_alphas": -r["snapshot_alphas"]}, "positive"),
+    (lambda r: {"captured": r["captured"].astype(int)}, "booleans"),
+])
+def test_result_contents_are_checked(tmp_path, result, edit, match):
+    path = save_result(tmp_path / "r.npz", result)
+    arrays, meta = read_npz(path)
+    write_npz(path, {**arrays, **edit(arrays)}, meta)
+    with pytest.raises(ValueError, match=match):
+        load_result(path)
+
+
+def test_result_seed_must_be_an_integer(tmp_path, result):
+    path = save_result(tmp_path / "r.npz", result)
+    arrays, meta = read_npz(path)
+    for seed in (True, 1.5, "3", -1, None):
+        write_npz(path, arrays, {**meta, "seed": seed})
+        with pytest.raises(ValueError, match="seed"):
+            load_result(path)
+
+
+def test_save_agents_refuses_agents_that_do_not_match_the_config(tmp_path, agents):
+    with pytest.raises(ValueError, match=r"another configuration.*\['rho'\]"):
+        save_agents(tmp_path / "a.npz", agents, CFG.replace(rho=0.5))
+    broken = agents[0].copy()
+    broken.net.weights[0, 0] = np.nan
+    with pytest.raises(ValueError, match="weights must be finite"):
+        save_agents(tmp_path / "a.npz", (broken, agents[1]), CFG)
+    assert not list(tmp_path.iterdir())                  # nothing written
+
+
+def test_a_failed_save_leaves_no_temporary_file(tmp_path, agents):
+    target = tmp_path / "taken.npz"
+    target.mkdir()
+    with pytest.raises(IsADirectoryError):
+        save_agents(target, agents, CFG)
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(OSError):
+        save_agents(tmp_path / "file" / "a.npz", agents, CFG)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "taken.npz"]
+    assert not list(target.iterdir())

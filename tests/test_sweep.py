@@ -223,6 +223,11 @@ def test_a_store_of_another_package_version_is_refused(tmp_path):
     (store / "manifest.json").write_text(json.dumps(manifest))
     with pytest.raises(ValueError, match="package version.*0.0.1"):
         run_sweep(grid, [0], store=store, workers=1, eval_episodes=2)
+    manifest["chasebook"], manifest["npz_format"] = SweepStore.make_manifest(
+        grid, [0], 2, 2002, 10)["chasebook"], 1
+    (store / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(ValueError, match="npz file format"):
+        run_sweep(grid, [0], store=store, workers=1, eval_episodes=2)
 
 
 def test_a_directory_that_is_not_a_store_is_refused(tmp_path):
@@ -356,6 +361,23 @@ def test_summarize_per_cell(reference):
         assert r.final_spread == pytest.approx(np.std(group["final_window_steps"]))
     with pytest.raises(ValueError, match="column"):
         summarize(table, "nope")
+    with pytest.raises(ValueError, match="no trials"):
+        summarize(table.iloc[:0])
+
+
+def test_load_sweep_refuses_a_store_of_another_format(reference, tmp_path):
+    import shutil
+
+    store, _ = reference
+    copy = tmp_path / "old"
+    shutil.copytree(store, copy)
+    manifest = json.loads((copy / "manifest.json").read_text())
+    manifest["format"] = 1
+    (copy / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(ValueError, match="format 1"):
+        load_sweep(copy)
+    with pytest.raises(ValueError, match="no sweep manifest"):
+        load_sweep(tmp_path)
 
 
 # ---------------------------------------------------------------------------------- the CLI
@@ -385,15 +407,28 @@ def test_cli_sweep_end_to_end(tmp_path, capsys):
     assert np.array_equal(table["eval_mean_steps"], lib["eval_mean_steps"])
 
 
+def test_cli_sweep_parser_errors_are_one_line(capsys):
+    from chasebook.cli import main
+
+    for argv, message in [(["sweep"], "--out"), (["sweep", "--out", "x", "--bogus"], "--bogus"),
+                          (["sweep", "--out", "x", "--config", "other"], "--config")]:
+        with pytest.raises(SystemExit) as exit_info:
+            main(argv)
+        assert exit_info.value.code == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("chasebook") and message in err[0], err
+
+
 @pytest.mark.parametrize("args, message", [
     (["--set", "etaa=0.1"], "no field 'etaa'"),
-    (["--set", "eta=2"], "eta must lie in (0, 1]"),
+    (["--set", "eta=2"], "grid cell 'eta=2.0': ChaseConfig.eta"),
     (["--set", "eta=0.1", "--set", "eta=0.2"], "given twice"),
     (["--set", "anneal=maybe"], "True or False"),
     (["--seeds", "5-2"], "empty"),
     (["--episodes", "0"], "--episodes must be a positive integer"),
     (["--episodes", "5"], "window"),
     (["--workers", "x"], "--workers"),
+    (["--workers", "1_0"], "--workers"),
     (["--eval-seed", "-1"], "--eval-seed"),
     (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "exclude"),
 ])

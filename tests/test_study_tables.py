@@ -151,3 +151,15 @@ def test_verdicts_as_the_book_and_readme_state(map_table, rho_table, cells, effe
     assert [v["verdict"] for v in found] == ["partly", "reproduced", "partly", "partly"]
     assert found[0]["headline_ok"] and not found[0]["paper_ok"]
     assert found[3]["situations_above"] == ["B-2", "B-3"]
+
+
+def test_sensitivity_table(map_table):
+    """Chapter 8: the input scale is by far the choice that matters most (chapter 6: scaled
+    inputs do not learn); every flip is measured on the headline cell's seeds."""
+    reference = map_table[(map_table["eta"] == HEADLINE.eta)
+                          & (map_table["gamma"] == HEADLINE_GAMMA)]
+    flipped = {f: study.load_table(f"sensitivity_{f}") for f in study.SENSITIVITY}
+    table = study.sensitivity_summary(reference, flipped).set_index("field")
+    assert table.loc["state_scale", "matters"] and table.loc["state_scale", "diff_low"] > 100
+    assert table["diff"].abs().idxmax() == "state_scale"
+    assert (table.drop(index="state_scale")["diff"].abs() < 10).all()

@@ -239,10 +239,10 @@ its reason measured in the book's chapter *Learning to chase*:
   rho (d - y) sum_i N_i^2 <= rho (d - y), so rho = 1 is the largest step that never overshoots
   the target of eq. 1, and eta_t alone sets the learning rate, as in tabular Q-learning; with
   the paper's rho = 0.1 the two coefficients multiply and learning is ten times slower;
-* ``anneal = False``: with rho = 1 the annealed eta_t (gamma = 0.996 per episode) has fallen
-  to a few per cent of eta by the time the chasers' policy stops improving, and the constant
-  eta_t learned better and no less stably in our trials (the ablation of Fig. 3 shows both
-  arms)."""
+* ``anneal = False``: chosen from the annealing map of that chapter (eta_0 x schedule at
+  rho = 1, ten trials per cell; ``chasebook.study.HEADLINE_RULE``): at eta = 0.1 the constant
+  step is the map's best cell and none of its trials collapsed, while annealing at that step
+  only freezes learning early.  Annealing does stabilise the larger steps (eta_0 >= 0.5)."""
 
 
 # ----------------------------------------------------------------------------- validation

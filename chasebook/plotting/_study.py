@@ -10,6 +10,9 @@ from chasebook.plotting._sweep import plot_sweep_heatmap
 
 __all__ = ["plot_annealing_map", "plot_relapse_maps", "plot_cell_curves"]
 
+WIDTH = 7.0
+"""inches: every figure of this module fits the book's text column"""
+
 
 def _grid(summary, column):
     """(etas, schedules, values (eta, schedule)) of one summary column, in the order
@@ -46,8 +49,9 @@ def plot_annealing_map(summary, *, title: str | None = None) -> Figure:
     ``summary`` is :func:`chasebook.study.map_summary` (columns ``eta``, ``schedule``,
     ``gamma``, ``mean``, ``ci_low``, ``ci_high``, ``collapses``, ``n``).
     """
-    fig = Figure(figsize=(12, 0.62 * len(set(summary["eta"])) + 2.2), layout="constrained")
-    ax1, ax2 = fig.subplots(1, 2, width_ratios=[1.45, 1])
+    rows = len(set(summary["eta"]))
+    fig = Figure(figsize=(WIDTH, 2 * (0.5 * rows + 1.0)), layout="constrained")
+    ax1, ax2 = fig.subplots(2, 1)
     plot_sweep_heatmap(summary, "schedule", "eta", annotate="ci", ax=ax1,
                        label="evaluated steps to capture (mean of trials)",
                        title="evaluated steps, mean [95 % bootstrap interval]")
@@ -79,13 +83,13 @@ def plot_relapse_maps(summary, *, title: str | None = None) -> Figure:
     (:func:`plot_sweep_heatmap`)."""
     columns = {"relapses_1_5x_per_trial": "1.5 ×", "relapses_2x_per_trial": "2 ×",
                "relapses_3x_per_trial": "3 ×"}
-    fig = Figure(figsize=(15, 0.5 * len(set(summary["eta"])) + 2.2), layout="constrained")
-    for ax, (col, label) in zip(fig.subplots(1, 3), columns.items()):
+    rows = len(set(summary["eta"]))
+    fig = Figure(figsize=(WIDTH, 3 * (0.38 * rows + 0.9)), layout="constrained")
+    for ax, (col, label) in zip(fig.subplots(3, 1, sharex=True), columns.items()):
         plot_sweep_heatmap(summary, "schedule", "eta", value=col, annotate=None, ax=ax,
                            cmap="viridis_r", label="relapses per trial (mean)",
                            title=f"relapses above {label} the best so far")
-        ax.tick_params(axis="x", labelsize=7, rotation=20)
-        ax.set_xlabel("schedule")
+        ax.set_xlabel("")
         ax.set_ylabel(r"$\eta_0$")
     if title:
         fig.suptitle(title)
@@ -102,7 +106,7 @@ def plot_cell_curves(curves: dict, *, window: int = 10, title: str | None = None
     count = len(curves)
     cols = min(count, 2)
     rows = int(np.ceil(count / cols))
-    fig = Figure(figsize=(5.2 * cols, 3.3 * rows), layout="constrained")
+    fig = Figure(figsize=(WIDTH, 2.9 * rows), layout="constrained")
     axes = np.atleast_1d(fig.subplots(rows, cols, sharex=True, sharey=True, squeeze=False)
                          ).ravel()
     for ax, (label, c) in zip(axes, curves.items()):
@@ -113,7 +117,7 @@ def plot_cell_curves(curves: dict, *, window: int = 10, title: str | None = None
         ax.plot(x, c.mean(axis=0), color="C0", lw=2, label=f"mean of {c.shape[0]} trials")
         for (name, value), style in zip((baselines or {}).items(), (":", "-.")):
             ax.axhline(value, color="k", ls=style, lw=1, label=name)
-        ax.set_title(label, fontsize=10)
+        ax.set_title(label, fontsize=9)
         ax.set_ylim(0, max_steps or None)
     for ax in axes[count:]:
         ax.set_visible(False)

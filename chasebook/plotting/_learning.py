@@ -93,7 +93,7 @@ def plot_diagnostics(named: dict) -> Figure:
     :class:`chasebook.diagnostics.Diagnostics` (one per trial), the median angle between the
     chasers' greedy moves and the direction to the prey at each snapshot (90 degrees is a
     direction-blind policy), and the effective step eta_t * rho of the NGnet output."""
-    fig = Figure(figsize=(8, 3.2), layout="constrained")
+    fig = Figure(figsize=(7, 3.2), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
     for (label, diags), colour in zip(named.items(), ("0.5", "C3", "C0", "C2", "C4")):
         for k, d in enumerate(diags):
@@ -129,7 +129,7 @@ def _baseline_lines(ax, baselines) -> None:
 def plot_trajectory_examples(tracks, config, *, title: str | None = None) -> Figure:
     """Fig. 5: trajectories of prey (thin), A (medium) and B (thick), one panel per episode,
     drawn across the wrap-around edges, the capture marked by two arcs."""
-    fig = Figure(figsize=(3.3 * len(tracks), 3.5), layout="constrained")
+    fig = Figure(figsize=(min(7.0, 2.4 * len(tracks)), 2.7), layout="constrained")
     axes = np.atleast_1d(fig.subplots(1, len(tracks)))
     for k, (ax, track) in enumerate(zip(axes, tracks)):
         plot_trajectories(track, config, ax=ax)

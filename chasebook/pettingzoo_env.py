@@ -49,8 +49,8 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
     raise ImportError("chasebook.pettingzoo_env needs PettingZoo and Gymnasium: "
                       "pip install chasebook[pettingzoo]") from exc
 
-from chasebook.chase import (ACTION_TOLERANCE, AGENTS, ChaseEnv, uniform_disc_from_uniforms,
-                             vector_norm)
+from chasebook.chase import (ACTION_TOLERANCE, AGENTS, ChaseEnv, real_array,
+                             uniform_disc_from_uniforms, vector_norm)
 from chasebook.config import ChaseConfig
 from chasebook.render import EpisodeFrames, RenderModes
 
@@ -111,21 +111,16 @@ class Disc(gymnasium.spaces.Space[np.ndarray]):
         return uniform_disc_from_uniforms(u[0], u[1], self.radius)
 
     def contains(self, x: Any) -> bool:
-        """Whether ``x`` is an action of the disc: a real-valued (bool, integer or float)
-        array or sequence of shape ``(2,)``, finite, with ``|x| <= radius`` (up to
-        :data:`chasebook.chase.ACTION_TOLERANCE`).  Strings, complex numbers and objects are
-        not actions, even when NumPy could convert them."""
-        if isinstance(x, (str, bytes)):
-            return False
+        """Whether ``x`` is an action of the disc: an array or sequence of shape ``(2,)`` of
+        real numbers (integers or floats), finite, with ``|x| <= radius`` (up to
+        :data:`chasebook.chase.ACTION_TOLERANCE`).  Bools, strings, complex numbers and other
+        objects are not actions, even when NumPy could convert them.  This is exactly what
+        :meth:`ChaseParallelEnv.step` accepts with ``out_of_disc="error"`` (the same check)."""
         try:
-            a = np.asarray(x)
-        except (TypeError, ValueError):
+            action_in_disc(x, "x", self.radius, "error")
+        except ValueError:
             return False
-        if a.shape != (2,) or a.dtype.kind not in "biuf":
-            return False
-        a = a.astype(np.float64)
-        return bool(np.all(np.isfinite(a))
-                    and vector_norm(a) <= self.radius + ACTION_TOLERANCE)
+        return True
 
     def __repr__(self) -> str:
         return f"Disc(radius={self.radius})"
@@ -232,13 +227,11 @@ def action_in_disc(action: Any, agent: str, max_move: float, out_of_disc: str
     Raises
     ------
     ValueError
-        Not a numeric array of shape ``(2,)``, not finite, or ``|a| > max_move`` under
-        ``"error"``.
+        Not an array of shape ``(2,)`` of real numbers (bools, strings, complex numbers and
+        other objects are refused, as by :func:`chasebook.chase.real_array`), not finite, or
+        ``|a| > max_move`` under ``"error"``.
     """
-    try:
-        a = np.array(action, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"action for {agent} is not a numeric array: {exc}") from None
+    a = np.array(real_array(action, f"action for {agent}"), dtype=np.float64)  # a fresh copy
     if a.shape != (2,):
         raise ValueError(f"action for {agent} must have shape (2,), got shape {a.shape}")
     if not np.all(np.isfinite(a)):

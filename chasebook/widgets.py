@@ -374,7 +374,7 @@ def static_explorer(result: TrainResult, *, mode: str = "circle", snapshot: int 
     from matplotlib.animation import FuncAnimation
     from matplotlib.figure import Figure
 
-    from chasebook.plotting import explorer_half_width, plot_explorer_frame
+    from chasebook.plotting import animation_html, explorer_half_width, plot_explorer_frame
 
     result = _check_result(result)
     config = result.config
@@ -422,7 +422,7 @@ def static_explorer(result: TrainResult, *, mode: str = "circle", snapshot: int 
     animation = FuncAnimation(fig, draw, frames=len(views), interval=interval, blit=False,
                               repeat=True)
     with rc_context({"savefig.dpi": dpi, "animation.frame_format": "png"}):
-        html = animation.to_jshtml(default_mode=default_mode)
+        html = animation_html(animation, default_mode=default_mode)
     out = HTML(f'<div class="chasebook-explorer">{html}</div>')
     out.frames = views
     return out

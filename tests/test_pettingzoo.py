@@ -13,6 +13,9 @@ matplotlib.use("Agg")
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+from hypothesis.extra import numpy as hnp  # noqa: E402
 
 pytest.importorskip("pettingzoo", reason="needs the pettingzoo extra: "
                     "pip install chasebook[pettingzoo]")
@@ -245,9 +248,38 @@ def test_disc_space():
     ([0.0, 0.0, 0.0], False), (np.zeros((1, 2)), False), (0.5, False),
     ("ab", False), (["0.1", "0.2"], False), (np.array([0.1j, 0.0]), False),
     ([None, 0.0], False), ({"x": 0.1}, False),
+    (np.array([True, False]), False), ([True, 0.0], False), ([np.bool_(True), 0.0], False),
+    ([0.5 + 0j, 0.0], False), (np.array([b"0", b"1"]), False),
 ])
 def test_disc_contains(x, inside):
     assert Disc(1.0).contains(x) is inside
+
+
+def _step_accepts(action) -> bool:
+    """Whether ``ChaseParallelEnv.step`` (out_of_disc="error") takes ``action`` for chaser_0."""
+    env = ChaseParallelEnv(SHORT, seed=0, action_space="disc")
+    env.reset(seed=0)
+    try:
+        env.step({"chaser_0": action, "chaser_1": np.zeros(2)})
+    except ValueError:
+        return False
+    return True
+
+
+@settings(max_examples=150)
+@given(x=hnp.arrays(dtype=st.one_of(hnp.scalar_dtypes(), st.just(np.dtype(object))),
+                    shape=st.sampled_from([(2,), (2,), (2,), (), (1,), (3,), (1, 2), (2, 2)]),
+                    elements=None)
+       | st.lists(st.one_of(st.booleans(), st.integers(-2, 2), st.floats(-1.5, 1.5),
+                            st.floats(allow_nan=True, allow_infinity=True), st.complex_numbers(),
+                            st.text(max_size=3), st.none()), min_size=0, max_size=3))
+def test_disc_contains_exactly_what_step_accepts(x):
+    """Any dtype (bool, integer, float, complex, string, bytes, dates, objects), any shape."""
+    contained = Disc(SHORT.max_move).contains(x)
+    assert contained is _step_accepts(x)
+    if contained:
+        a = np.asarray(x)
+        assert a.shape == (2,) and a.dtype.kind in "iufO"
 
 
 @pytest.mark.parametrize("radius", [0.0, -1.0, np.inf, np.nan])

@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
 from collections.abc import Mapping, Sequence
 
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.animation import FuncAnimation
+from matplotlib.animation import Animation, FuncAnimation
 from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
@@ -38,6 +39,7 @@ __all__ = [
     "wrap_segments",
     "plot_trajectories",
     "animate_episode",
+    "animation_html",
     "plot_reward_regions",
     "plot_reward_cases",
     "plot_minimal_image",
@@ -367,7 +369,7 @@ def animate_episode(tracks, config, *, captured: bool | None = None, max_frames:
     Frame ``i`` shows the positions after step ``t_i`` and the tracks up to it, drawn across
     the wrap-around edges as in :func:`plot_trajectories`, the capture zone around the prey
     (dashed, with its copy across an edge) and, on the last frame of a captured episode, the
-    two arcs.  Embed it in a static page with ``HTML(anim.to_jshtml())``.
+    two arcs.  Embed it in a page with ``HTML(animation_html(anim))`` (:func:`animation_html`).
 
     Parameters
     ----------
@@ -446,6 +448,74 @@ def animate_episode(tracks, config, *, captured: bool | None = None, max_frames:
         import matplotlib.pyplot as plt
         plt.close(fig)
     return anim
+
+
+# ------------------------------------------------------------------- offline animation HTML
+_SVG_OPEN = ('<svg class="chasebook-anim-icon" viewBox="0 0 16 16" width="1em" height="1em" '
+             'fill="currentColor" aria-hidden="true" focusable="false" '
+             'style="vertical-align:-0.125em">')
+_ANIMATION_ICONS: dict[str, str] = {
+    # the shapes of the Font Awesome icons matplotlib's buttons name, drawn on a 16 x 16 grid
+    "fa-minus": '<rect x="2" y="7" width="12" height="2"/>',
+    "fa-plus": '<path d="M7 2h2v5h5v2H9v5H7V9H2V7h5z"/>',
+    "fa-play": '<path d="M4 2l10 6-10 6z"/>',
+    "fa-play fa-flip-horizontal": '<path d="M12 2L2 8l10 6z"/>',
+    "fa-pause": '<path d="M3 2h4v12H3zM9 2h4v12H9z"/>',
+    "fa-step-backward": '<path d="M2 2h2v12H2zM14 2L5 8l9 6z"/>',
+    "fa-step-forward": '<path d="M12 2h2v12h-2zM2 2l9 6-9 6z"/>',
+    "fa-fast-backward": '<path d="M1 2h2v12H1zM9 2L3 8l6 6zM15 2L9 8l6 6z"/>',
+    "fa-fast-forward": '<path d="M13 2h2v12h-2zM7 2l6 6-6 6zM1 2l6 6-6 6z"/>',
+}
+_FA_LINK = re.compile(r'<link\b[^>]*\bhref="[^"]*font-awesome[^"]*"[^>]*>\s*', re.IGNORECASE)
+_FA_ICON = re.compile(r'<i\s+class="fa\s+([^"]*)"\s*>\s*</i>')
+
+
+def animation_html(anim: Animation, **kwargs) -> str:
+    """``anim.to_jshtml(**kwargs)`` made to work offline: the same player, with no web link.
+
+    matplotlib's JavaScript player links a Font Awesome stylesheet on a CDN and draws its
+    buttons with that icon font, so without a network the buttons are blank.  This returns
+    the same HTML with the ``<link>`` removed and each icon replaced by an inline SVG of the
+    same shape (in the text colour); every button keeps its ``title`` and ``aria-label``
+    ("Play", "Next frame", ...).  Show it in a notebook with ``IPython.display.HTML``.
+
+    Parameters
+    ----------
+    anim : matplotlib.animation.Animation
+    **kwargs
+        Passed to :meth:`matplotlib.animation.Animation.to_jshtml` (``fps``, ``embed_frames``,
+        ``default_mode``).
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    TypeError
+        ``anim`` is not a matplotlib animation.
+    RuntimeError
+        The player names an icon this function has no drawing for, or still links a web
+        address (a matplotlib whose player markup changed).
+    """
+    if not isinstance(anim, Animation):
+        raise TypeError(f"anim must be a matplotlib.animation.Animation, got "
+                        f"{type(anim).__name__}")
+    html = _FA_LINK.sub("", anim.to_jshtml(**kwargs))
+
+    def icon(match: re.Match) -> str:
+        name = " ".join(match.group(1).split())
+        if name not in _ANIMATION_ICONS:
+            raise RuntimeError(f"matplotlib's animation player uses the icon {name!r}, which "
+                               f"animation_html has no drawing for")
+        return _SVG_OPEN + _ANIMATION_ICONS[name] + "</svg>"
+
+    html = _FA_ICON.sub(icon, html)
+    leftover = re.search(r'<i\s+class="fa\b|\bhref="https?:|\bsrc="https?:', html)
+    if leftover:
+        raise RuntimeError(f"animation_html could not make matplotlib's player offline: it "
+                           f"still holds {html[leftover.start():leftover.start() + 60]!r}")
+    return html
 
 
 # --------------------------------------------------------------------- the reward (Fig. 2)

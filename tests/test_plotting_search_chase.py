@@ -4,6 +4,8 @@ animation has the axes, lines and labels it promises."""
 
 from __future__ import annotations
 
+from html.parser import HTMLParser
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -17,11 +19,11 @@ from matplotlib.figure import Figure  # noqa: E402
 
 import chasebook as cb  # noqa: E402
 from chasebook.chase import CASE_NAMES, minimal_image, reward_case, wrap_position  # noqa: E402
-from chasebook.plotting import (animate_episode, plot_capture_within, plot_mesh_coverage,  # noqa: E402
-                                plot_mesh_search, plot_minimal_image, plot_move_noise,
-                                plot_prey_rule, plot_q_disc, plot_regret_curves,
-                                plot_reward_cases, plot_reward_regions, plot_trajectories,
-                                wrap_segments)
+from chasebook.plotting import (animate_episode, animation_html,  # noqa: E402
+                                plot_capture_within, plot_mesh_coverage, plot_mesh_search,
+                                plot_minimal_image, plot_move_noise, plot_prey_rule,
+                                plot_q_disc, plot_regret_curves, plot_reward_cases,
+                                plot_reward_regions, plot_trajectories, wrap_segments)
 
 # animations built only to inspect their frames are never rendered; matplotlib warns when they
 # are garbage-collected, whichever test happens to be running then
@@ -205,6 +207,79 @@ def test_animate_episode_embeds_as_javascript_html(heuristic):
     anim = animate_episode(heuristic.tracks[0][:3], CONFIG, figsize=(2, 2), dpi=40)
     html = anim.to_jshtml()
     assert html.count("data:image/png;base64") == 3
+
+
+class _Buttons(HTMLParser):
+    """The player's buttons: (title, aria-label, what is drawn inside) for each."""
+
+    def __init__(self):
+        super().__init__()
+        self.buttons, self.inside, self.links = [], None, []
+
+    def handle_starttag(self, tag, attrs):
+        attrs = dict(attrs)
+        if tag == "link":
+            self.links.append(attrs)
+        if tag == "button":
+            self.inside = dict(title=attrs.get("title"), label=attrs.get("aria-label"),
+                               drawn=[], text="")
+            self.buttons.append(self.inside)
+        elif self.inside is not None and tag in ("svg", "path", "rect", "i"):
+            self.inside["drawn"].append((tag, attrs))
+
+    def handle_startendtag(self, tag, attrs):
+        self.handle_starttag(tag, attrs)
+
+    def handle_data(self, data):
+        if self.inside is not None:
+            self.inside["text"] += data.strip()
+
+    def handle_endtag(self, tag):
+        if tag == "button":
+            self.inside = None
+
+
+def test_animation_html_is_offline_with_visible_button_icons(heuristic):
+    anim = animate_episode(heuristic.tracks[0][:3], CONFIG, figsize=(2, 2), dpi=40)
+    original = anim.to_jshtml()
+    assert "https://" in original and 'class="fa ' in original  # what there is to replace
+    html = animation_html(anim, default_mode="once")
+    assert "http://" not in html and "https://" not in html and "<link" not in html
+    assert 'class="fa' not in html
+    assert html.count("data:image/png;base64") == 3      # the frames are all still there
+    assert 'value="once"' in html and 'id="_anim_slider' in html
+    parser = _Buttons()
+    parser.feed(html)
+    assert [b["title"] for b in parser.buttons] == [
+        "Decrease speed", "First frame", "Previous frame", "Play backwards", "Pause", "Play",
+        "Next frame", "Last frame", "Increase speed"]
+    shapes = set()
+    for button in parser.buttons:
+        assert button["label"] == button["title"]           # the accessible name is kept
+        tags = [tag for tag, _ in button["drawn"]]
+        assert tags[0] == "svg" and "i" not in tags, button
+        svg = button["drawn"][0][1]
+        assert svg["fill"] == "currentColor" and svg["viewbox"] == "0 0 16 16"
+        drawing = [attrs.get("d") or str(sorted(attrs.items())) for tag, attrs in
+                   button["drawn"][1:]]
+        assert drawing, f"the {button['title']!r} button draws nothing"
+        shapes.add(tuple(drawing))
+    assert len(shapes) == len(parser.buttons)                  # every button looks different
+
+
+def test_animation_html_refuses_what_it_cannot_make_offline(heuristic, monkeypatch):
+    with pytest.raises(TypeError, match="matplotlib.animation.Animation"):
+        animation_html("<div></div>")
+    anim = animate_episode(heuristic.tracks[0][:2], CONFIG, figsize=(2, 2), dpi=40)
+    real = anim.to_jshtml
+    monkeypatch.setattr(anim, "to_jshtml",
+                        lambda **kw: real(**kw).replace("fa-pause", "fa-stop"))
+    with pytest.raises(RuntimeError, match="fa-stop"):
+        animation_html(anim)
+    monkeypatch.setattr(anim, "to_jshtml",
+                        lambda **kw: real(**kw) + '<script src="https://example.org/x.js">')
+    with pytest.raises(RuntimeError, match="example.org"):
+        animation_html(anim)
 
 
 # ------------------------------------------------------------------------ reward and rules

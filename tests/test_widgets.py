@@ -150,6 +150,9 @@ def test_static_explorer_circle(result):
     assert html.startswith('<div class="chasebook-explorer">') and html.endswith("</div>")
     assert _frame_indices(html) == [0, 1, 2]
     assert 'type="range"' in html
+    # plays offline: no web address (matplotlib's icon stylesheet), the buttons drawn inline
+    assert "http://" not in html and "https://" not in html and 'class="fa' not in html
+    assert html.count("<button") == html.count("<svg") == 9
     assert len(out.frames) == 3
     np.testing.assert_allclose([np.hypot(*f.snap.chaser_b) for f in out.frames], 0.9)
     assert len(html) < 3_000_000

@@ -55,11 +55,11 @@ HOST = "127.0.0.1"
 RUN_TIMEOUT_S = 600  # run all cells of the chapter (quick budget; about a minute alone)
 
 # text that only shows when the markup of the book was not converted or not evaluated
-# Requests to other hosts that the live chapter is known to make, blocked like all others but
-# not failed on: matplotlib's JS-HTML animation (the explorer's pre-rendered frames) links the
-# Font Awesome 4 stylesheet of a CDN for its play buttons (the static book strips that link;
-# live and offline, the buttons show without icons).
-KNOWN_EXTERNAL = {"https://maxcdn.bootstrapcdn.com/font-awesome/4.4.0/css/font-awesome.min.css"}
+# Requests to other hosts that the live chapter is allowed to make (blocked like all others but
+# not failed on): none.  The explorer's pre-rendered animation comes from
+# chasebook.plotting.animation_html, which drops matplotlib's CDN icon stylesheet and draws
+# the play buttons inline.
+KNOWN_EXTERNAL: set[str] = set()
 
 RAW_MARKUP = re.compile(r"\{(glue|glue:text|glue:figure|cite|cite:t|cite:p|exercise|solution|"
                         r"solution-start|solution-end|literalinclude|ref|numref|doc|eval)\}")

@@ -15,10 +15,11 @@ Three small jobs that no configuration value of Jupyter Book 1 does:
    a message saying so, instead of producing pages whose maths never renders.
 3. **Drop matplotlib's CDN stylesheet from JS-HTML animations.**  ``Animation.to_jshtml()``
    starts with ``<link rel="stylesheet" href="https://maxcdn.bootstrapcdn.com/font-awesome/
-   4.4.0/css/font-awesome.min.css">`` for its button icons.  The theme already ships Font
-   Awesome (``_static/scripts/fontawesome.js``), which draws the same ``fa fa-play`` ...
-   icons, so the link is removed from HTML outputs of the notebooks; any other external
-   resource is left alone for the browser test to report.
+   4.4.0/css/font-awesome.min.css">`` for its button icons.  The chapters embed animations
+   with ``chasebook.plotting.animation_html``, which removes that link and draws the icons as
+   inline SVG, so the pages work offline in the built book and live alike.  This step is the
+   safety net for a plain ``to_jshtml()`` output: the link is removed from HTML outputs of
+   the notebooks (its buttons then rely on the theme's own icon font); any other external resource is left alone for the browser test to report.
 4. **Load the widget manager only where a widget is shown.**  MyST-NB adds the notebook's
    whole saved widget state, RequireJS and the ipywidgets HTML manager (about 3.6 MB) to a
    page whenever the notebook metadata holds widget state, even when every widget output was

@@ -19,7 +19,8 @@ Three small jobs that no configuration value of Jupyter Book 1 does:
    with ``chasebook.plotting.animation_html``, which removes that link and draws the icons as
    inline SVG, so the pages work offline in the built book and live alike.  This step is the
    safety net for a plain ``to_jshtml()`` output: the link is removed from HTML outputs of
-   the notebooks (its buttons then rely on the theme's own icon font); any other external resource is left alone for the browser test to report.
+   the notebooks (its buttons then rely on the theme's own icon font); any other external
+   resource is left alone for the browser test to report.
 4. **Load the widget manager only where a widget is shown.**  MyST-NB adds the notebook's
    whole saved widget state, RequireJS and the ipywidgets HTML manager (about 3.6 MB) to a
    page whenever the notebook metadata holds widget state, even when every widget output was

@@ -10,11 +10,13 @@ checks what a student sees:
   ``{solution``, ``{literalinclude``, ``{ref``/``{numref``/``{doc`` text, and every inline
   expression was evaluated (none is left as its ``glued(...)`` source);
 * exercises show as "Exercise 7.k" and the reference list is there;
-* the Q-explorer's slider (typed into its readout) and a situation button each change its image.
+* the Q-explorer's slider (typed into its readout) and a situation button each change its image;
+* the pre-rendered explorer's player buttons show their icons, and no other host is asked.
 
 The server is shut down at the end.  Without Chromium, playwright or the ``lab`` extra the
 test skips, unless ``CHASEBOOK_REQUIRE_BOOK=1`` (set by ``make test``), when it fails.
-A screenshot goes to ``_build/screenshots/live-07_q_function.png``.
+Screenshots go to ``_build/screenshots/live-07_q_function.png`` and (the pre-rendered
+explorer, whose player buttons are drawn inline) ``live-07_static_explorer.png``.
 """
 
 from __future__ import annotations
@@ -295,3 +297,28 @@ def test_q_explorer_slider_and_button_change_the_image(page):
     button.click()
     after_button = _wait_image_change(page, after_slider)
     assert len({before, after_slider, after_button}) == 3
+
+
+BUTTON_ICONS = """el => Array.from(el.querySelectorAll('button')).map(b => {
+  const svg = b.querySelector('svg');
+  const box = svg ? svg.getBoundingClientRect() : null;
+  const drawn = svg ? svg.querySelectorAll('path, rect').length : 0;
+  return {title: b.title, width: box ? box.width : 0, height: box ? box.height : 0, drawn};
+})"""
+
+
+def test_static_explorer_player_buttons_show_icons_offline(page):
+    # the pre-rendered explorer (matplotlib's JS player) draws its buttons inline, with no
+    # icon font from the web (every other host is blocked; the fixture fails on any request)
+    controls = page.locator(".chasebook-explorer .anim-buttons").first
+    controls.scroll_into_view_if_needed()
+    icons = controls.evaluate(BUTTON_ICONS)
+    assert [i["title"] for i in icons] == [
+        "Decrease speed", "First frame", "Previous frame", "Play backwards", "Pause", "Play",
+        "Next frame", "Last frame", "Increase speed"]
+    blank = [i["title"] for i in icons
+             if not (i["drawn"] and i["width"] >= 8 and i["height"] >= 8)]
+    assert not blank, f"player buttons without a visible icon: {blank}"
+    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+    page.locator(".chasebook-explorer").first.screenshot(
+        path=str(SCREENSHOTS / "live-07_static_explorer.png"))

@@ -216,6 +216,10 @@ def test_out_of_disc_project_scales_onto_the_rim_and_reports_it():
     ({"chaser_0": np.zeros(2), "chaser_1": [np.inf, 0.0]}, "chaser_1 must be finite"),
     ({"chaser_0": np.zeros(3), "chaser_1": np.zeros(2)}, "shape"),
     ({"chaser_0": ["a", "b"], "chaser_1": np.zeros(2)}, "numeric"),
+    # NumPy would turn these into floats (True -> 1.0, "0.1" -> 0.1, 0.5j -> 0.0): refused
+    ({"chaser_0": np.array([True, False]), "chaser_1": np.zeros(2)}, "chaser_0.*real numbers"),
+    ({"chaser_0": np.zeros(2), "chaser_1": ["0.1", "0.2"]}, "chaser_1.*real numbers"),
+    ({"chaser_0": np.array([0.5j, 0.0]), "chaser_1": np.zeros(2)}, "chaser_0.*real numbers"),
     ({"chaser_0": np.zeros(2)}, "no entry.*chaser_1"),
     ({"chaser_A": np.zeros(2), "chaser_B": np.zeros(2)}, "chaser_0 is A"),
 ])

@@ -229,7 +229,7 @@ def circle_situations(count: int = 24, radius: float = 0.9, start: float = np.pi
 
 # -------------------------------------------------------------------------- live widget
 def q_explorer(result: TrainResult, *, offset_b=SITUATIONS["B-2"], offset_a=A_OFFSET,
-               snapshot: int = -1, resolution: int = 41, dpi: int = 80):
+               snapshot: int = -1, resolution: int = 41, dpi: int = 100):
     """A live explorer of chaser B's Q-function (ipywidgets; needs a running kernel).
 
     Sliders move chaser A and chaser B (positions relative to the prey, over the whole torus)
@@ -364,7 +364,7 @@ def q_explorer(result: TrainResult, *, offset_b=SITUATIONS["B-2"], offset_a=A_OF
 # ------------------------------------------------------------------------ static fallback
 def static_explorer(result: TrainResult, *, mode: str = "circle", snapshot: int = -1,
                     frames: int = 24, radius: float = 0.9, offset_a=A_OFFSET,
-                    situation: str = "B-2", resolution: int = 31, dpi: int = 70,
+                    situation: str = "B-2", resolution: int = 31, dpi: int = 100,
                     interval: int = 500, shared_scale: bool = False):
     """The explorer for the static book: pre-rendered frames with a slider (no kernel needed).
 
@@ -400,6 +400,7 @@ def static_explorer(result: TrainResult, *, mode: str = "circle", snapshot: int 
     from matplotlib.figure import Figure
 
     from chasebook.plotting import explorer_half_width, plot_explorer_frame
+    from chasebook.plotting import COLUMN_WIDTH
 
     result = _check_result(result)
     config = result.config
@@ -438,7 +439,7 @@ def static_explorer(result: TrainResult, *, mode: str = "circle", snapshot: int 
         values = np.concatenate([v.snap.q[np.isfinite(v.snap.q)] for v in views])
         vmin, vmax = float(values.min()), float(values.max())
     half_width = explorer_half_width(views)  # one world window for every frame
-    fig = Figure(figsize=(7.6, 3.9), dpi=dpi, layout="constrained")
+    fig = Figure(figsize=(COLUMN_WIDTH, 4.2), dpi=dpi, layout="constrained")
 
     def draw(i):
         plot_explorer_frame(views[i], fig=fig, vmin=vmin, vmax=vmax, half_width=half_width)

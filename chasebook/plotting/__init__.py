@@ -1,5 +1,8 @@
 """Plotting: one function per figure of the paper and of the book.
 
+Every figure fits the book's text column at 100 dpi (at most :data:`COLUMN_WIDTH` inches wide)
+and no text in it is smaller than :data:`MIN_FONT_SIZE` points.
+
 Every function takes plain data (arrays, dataclasses from :mod:`chasebook.experiments`) or
 package objects and returns a :class:`matplotlib.figure.Figure` (or an animation); none of them
 computes a result.  matplotlib is imported here, never by the numerical core.
@@ -10,3 +13,5 @@ from chasebook.plotting._learning import *  # noqa: F401,F403
 from chasebook.plotting._ngnet import *  # noqa: F401,F403
 from chasebook.plotting._qfunction import *  # noqa: F401,F403
 from chasebook.plotting._search import *  # noqa: F401,F403
+from chasebook.plotting._common import (COLUMN_WIDTH, MIN_FONT_SIZE,  # noqa: F401
+                                        smallest_font_size)

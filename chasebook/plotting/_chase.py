@@ -24,6 +24,7 @@ from matplotlib.patches import Arc, Circle, FancyArrowPatch, Patch, Rectangle
 
 from chasebook.chase import (CASE_1, CASE_NAMES, CHASER_A, CHASER_B, PREY, minimal_image,
                              reward_case)
+from chasebook.plotting._common import COLUMN_WIDTH, legible
 from chasebook.plotting._common import fig_ax as _fig_ax
 
 __all__ = [
@@ -189,6 +190,7 @@ def _torus_axes(ax, length: float) -> None:
 
 
 # ---------------------------------------------------------------------------- trajectories
+@legible
 def plot_trajectories(tracks, config, ax=None, *, captured: bool | None = None,
                       zone: bool = False, show_start: bool = True, legend: bool = True,
                       arc_radius: float = 0.3, title: str | None = None) -> Figure:
@@ -234,14 +236,16 @@ def plot_trajectories(tracks, config, ax=None, *, captured: bool | None = None,
             handles.append(Line2D([], [], color="k", lw=0, marker="$()$", ms=11))
             labels.append("capture")
         ax.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2,
-                  fontsize="x-small", frameon=False, handlelength=1.6, columnspacing=1.0)
+                  fontsize=9, frameon=False, handlelength=1.6, columnspacing=1.0)
     if title:
         ax.set_title(title)
     return fig
 
 
+@legible
 def animate_episode(tracks, config, *, captured: bool | None = None, max_frames: int = 60,
-                    interval: int = 350, figsize=(4.4, 4.4), dpi: int = 70, zone: bool = True,
+                    interval: int = 350, figsize=(COLUMN_WIDTH, 5.6), dpi: int = 100,
+                    zone: bool = True,
                     title: str | None = None, close: bool = True) -> FuncAnimation:
     """An episode as a matplotlib animation: the agents move, leaving their tracks behind.
 
@@ -263,7 +267,8 @@ def animate_episode(tracks, config, *, captured: bool | None = None, max_frames:
     interval : int
         Milliseconds between frames.
     figsize, dpi
-        Size of the frames (keep them small: every frame is one embedded PNG).
+        Size of the frames: the column width at the book's 100 dpi by default, so they are
+        shown unscaled (every frame is one embedded PNG).
     zone : bool
         Draw the capture zone.
     title : str, optional
@@ -295,13 +300,14 @@ def animate_episode(tracks, config, *, captured: bool | None = None, max_frames:
     _torus_axes(ax, config.world_size)
     ax.set_xticks([0, config.world_size / 2, config.world_size])   # few tick labels: every
     ax.set_yticks([0, config.world_size / 2, config.world_size])   # frame lays them out anew
-    ax.tick_params(labelsize=7)
-    ax.xaxis.label.set_size(8)
-    ax.yaxis.label.set_size(8)
+    ax.tick_params(labelsize=9)
+    ax.xaxis.label.set_size(9)
+    ax.yaxis.label.set_size(9)
     handles = [Line2D([], [], color=AGENT_STYLE[r]["color"], lw=AGENT_STYLE[r]["lw"],
                       marker=AGENT_STYLE[r]["marker"], ms=4, label=AGENT_STYLE[r]["label"])
                for r in (PREY, CHASER_A, CHASER_B)]
-    ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.85)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.03, 1.0), fontsize=9,
+              frameon=False)                # beside the torus, never over the agents
     drawn: list = []
 
     def update(i):
@@ -330,6 +336,7 @@ def animate_episode(tracks, config, *, captured: bool | None = None, max_frames:
 
 
 # --------------------------------------------------------------------- the reward (Fig. 2)
+@legible
 def plot_reward_regions(xs, ys, cases, positions, config, ax=None, *,
                         title: str | None = None, legend: bool = True) -> Figure:
     """Fig. 2: the capture zone and the case each position of chaser B would produce.
@@ -366,12 +373,13 @@ def plot_reward_regions(xs, ys, cases, positions, config, ax=None, *,
     if legend:
         patches = [Patch(facecolor=c, edgecolor="0.4", label=CASE_NAMES[k])
                    for k, c in enumerate(CASE_COLORS)]
-        ax.legend(handles=patches, loc="lower left", fontsize="x-small", framealpha=0.9)
+        ax.legend(handles=patches, loc="lower left", fontsize=9, framealpha=0.9)
     if title:
         ax.set_title(title, fontsize=10)
     return fig
 
 
+@legible
 def plot_reward_cases(examples: Sequence, config, *, titles: Sequence[str] | None = None,
                       half_width: float = 1.6, ncols: int | None = None) -> Figure:
     """Hand-built positions, one small panel each: the zone, the three agents and the two
@@ -392,7 +400,9 @@ def plot_reward_cases(examples: Sequence, config, *, titles: Sequence[str] | Non
     n = len(examples)
     ncols = n if ncols is None else ncols
     nrows = math.ceil(n / ncols)
-    fig = Figure(figsize=(2.3 * ncols, 2.45 * nrows), layout="constrained")
+    ncols = min(ncols, 3)                        # wider rows would not fit the column
+    nrows = math.ceil(n / ncols)
+    fig = Figure(figsize=(2.5 * ncols, 2.6 * nrows), layout="constrained")
     axes = np.atleast_1d(fig.subplots(nrows, ncols)).ravel()
     for k, ax in enumerate(axes):
         if k >= n:
@@ -410,7 +420,7 @@ def plot_reward_cases(examples: Sequence, config, *, titles: Sequence[str] | Non
         for row, name in ((PREY, "prey"), (CHASER_A, "A"), (CHASER_B, "B")):
             style = AGENT_STYLE[row]
             ax.plot(*rel[row], marker=style["marker"], color=style["color"], ms=6, ls="none")
-            ax.annotate(name, rel[row], xytext=(4, 4), textcoords="offset points", fontsize=8)
+            ax.annotate(name, rel[row], xytext=(4, 4), textcoords="offset points", fontsize=9)
         half = max(half_width, 1.15 * float(np.max(np.abs(rel - prey))))
         ax.set_xlim(prey[0] - half, prey[0] + half)
         ax.set_ylim(prey[1] - half, prey[1] + half)
@@ -418,11 +428,12 @@ def plot_reward_cases(examples: Sequence, config, *, titles: Sequence[str] | Non
         ax.set_xticks([])
         ax.set_yticks([])
         if titles is not None:
-            ax.set_title(titles[k], fontsize=8)
+            ax.set_title(titles[k], fontsize=9)
     return fig
 
 
 # ----------------------------------------------------------------------- torus and moves
+@legible
 def plot_minimal_image(positions, config, *, ax=None, title: str | None = None) -> Figure:
     """The wrap-around world and the minimal image: what chaser A sees of the prey and of B.
 
@@ -459,12 +470,13 @@ def plot_minimal_image(positions, config, *, ax=None, title: str | None = None) 
     ax.set_aspect("equal")
     ax.set_xlabel("x")
     ax.set_ylabel("y")
-    ax.legend(loc="upper left", fontsize="x-small", framealpha=0.9)
+    ax.legend(loc="upper left", fontsize=9, framealpha=0.9)
     if title:
         ax.set_title(title, fontsize=10)
     return fig
 
 
+@legible
 def plot_prey_rule(positions, candidates, acceptable, chosen, config, *, ax=None,
                    half_width: float = 1.9, title: str | None = None) -> Figure:
     """The prey's rule for one position: its candidate moves, accepted or rejected.
@@ -510,7 +522,7 @@ def plot_prey_rule(positions, candidates, acceptable, chosen, config, *, ax=None
     ax.plot(*cand[~acceptable].T, "X", color="#d62728", ms=7, ls="none", zorder=5,
             label="rejected")
     for k, c in enumerate(cand):
-        ax.annotate(str(k + 1), c, xytext=(5, 3), textcoords="offset points", fontsize=7)
+        ax.annotate(str(k + 1), c, xytext=(5, 3), textcoords="offset points", fontsize=9)
     if not np.allclose(chosen, prey):
         ax.annotate("", chosen, prey, arrowprops=dict(arrowstyle="->", lw=1.8, color="k"),
                     zorder=6)
@@ -521,12 +533,13 @@ def plot_prey_rule(positions, candidates, acceptable, chosen, config, *, ax=None
     ax.set_aspect("equal")
     ax.set_xlabel("x")
     ax.set_ylabel("y")
-    ax.legend(loc="lower right", fontsize="x-small", framealpha=0.9)
+    ax.legend(loc="lower right", fontsize=9, framealpha=0.9)
     if title:
         ax.set_title(title, fontsize=10)
     return fig
 
 
+@legible
 def plot_move_noise(position, actions, endpoints, config, *, ax=None,
                     title: str | None = None) -> Figure:
     """Where chosen moves actually land: the radial noise of §3.1.
@@ -551,9 +564,10 @@ def plot_move_noise(position, actions, endpoints, config, *, ax=None,
                         gid="move-disc"))
     for k, a in enumerate(actions):
         color = f"C{k}"
-        ax.plot(*ends[k].T, ".", ms=2, alpha=0.35, color=color)
+        # the arrow (the chosen move) under its landing points, thin, so they stay visible
         ax.annotate("", position + a, position, arrowprops=dict(arrowstyle="->", color=color,
-                                                                lw=1.6))
+                                                                lw=1.0, alpha=0.8), zorder=2)
+        ax.plot(*ends[k].T, ".", ms=3, alpha=0.5, color=color, zorder=3)
     ax.plot(*position, "ko", ms=5)
     r = 1.15 * config.max_move
     ax.set_xlim(position[0] - r, position[0] + r)
@@ -567,6 +581,7 @@ def plot_move_noise(position, actions, endpoints, config, *, ax=None,
 
 
 # ------------------------------------------------------------------------------ baselines
+@legible
 def plot_capture_within(results: Mapping, *, ax=None, title: str | None = None) -> Figure:
     """Fraction of episodes captured within t steps, one curve per policy (log t axis).
 
@@ -589,12 +604,12 @@ def plot_capture_within(results: Mapping, *, ax=None, title: str | None = None) 
     if cap is not None:
         ax.axvline(cap, color="0.5", ls=":", lw=1)
         ax.annotate("step cap", (cap, 0.5), xytext=(-4, 0), textcoords="offset points",
-                    ha="right", fontsize=8, color="0.4")
+                    ha="right", fontsize=9, color="0.4")
     ax.set_xscale("log")
     ax.set_ylim(-0.02, 1.02)
     ax.set_xlabel("steps t")
     ax.set_ylabel("fraction captured within t steps")
-    ax.legend(loc="upper left", fontsize="small")
+    ax.legend(loc="upper left", fontsize=9)
     if title:
         ax.set_title(title)
     return fig

@@ -1,8 +1,28 @@
-"""Helpers shared by the plotting modules."""
+"""Helpers shared by the plotting modules: figure sizes and the smallest font.
+
+The book shows figures at their natural size in a text column about 752 px wide, and
+matplotlib's inline display renders them at ``figure.dpi`` = 100.  So a figure at most
+:data:`COLUMN_WIDTH` inches wide is shown unscaled, and a font of :data:`MIN_FONT_SIZE` points
+stays 9 pt (12.5 px) on the page.  Figures with more panels than fit side by side stack them
+in rows instead of growing wider.
+"""
 
 from __future__ import annotations
 
+import functools
+
 from matplotlib.figure import Figure
+from matplotlib.text import Text
+
+__all__ = ["COLUMN_WIDTH", "MIN_FONT_SIZE", "DISPLAY_DPI", "fig_ax", "legible",
+           "smallest_font_size"]
+
+#: Widest figure, in inches, that the book's column shows at 100 % (750 px at 100 dpi).
+COLUMN_WIDTH = 7.5
+#: Smallest font, in points, of any text the plotting functions draw.
+MIN_FONT_SIZE = 9.0
+#: Resolution at which the notebooks and the book show figures (matplotlib's default).
+DISPLAY_DPI = 100
 
 
 def fig_ax(ax, size):
@@ -12,3 +32,48 @@ def fig_ax(ax, size):
         fig = Figure(figsize=size, layout="constrained")
         return fig, fig.add_subplot()
     return ax.figure, ax
+
+
+def _texts(fig):
+    return [t for t in fig.findobj(Text) if t.get_text()]
+
+
+def smallest_font_size(fig) -> float:
+    """The smallest font size (points) among the non-empty texts of ``fig``."""
+    sizes = [t.get_fontsize() for t in _texts(fig)]
+    return min(sizes) if sizes else float("inf")
+
+
+def enforce_min_font(fig, minimum: float = MIN_FONT_SIZE):
+    """Raise every text of ``fig`` smaller than ``minimum`` points to ``minimum``; return fig.
+
+    Applied by every public plotting function (see :func:`legible`), so that no text leaves
+    the plotting modules smaller than :data:`MIN_FONT_SIZE`, whatever sizes a caller's
+    matplotlib settings would give.
+    """
+    for text in _texts(fig):
+        if text.get_fontsize() < minimum:
+            text.set_fontsize(minimum)
+    for ax in fig.axes:                       # tick labels made later (on zoom, per frame)
+        for axis in (ax.xaxis, ax.yaxis):
+            for which in ("major", "minor"):
+                ticks = axis.get_major_ticks() if which == "major" else axis.get_minor_ticks()
+                if ticks and ticks[0].label1.get_fontsize() < minimum:
+                    ax.tick_params(axis="x" if axis is ax.xaxis else "y", which=which,
+                                   labelsize=minimum)
+    return fig
+
+
+def legible(function):
+    """Decorator of a plotting function: its Figure (or its animation's figure) gets
+    :func:`enforce_min_font` before it is returned."""
+    @functools.wraps(function)
+    def wrapper(*args, **kwargs):
+        out = function(*args, **kwargs)
+        fig = out if isinstance(out, Figure) or hasattr(out, "findobj") else None
+        if fig is None:
+            fig = getattr(out, "_fig", None)           # a matplotlib animation
+        if fig is not None and hasattr(fig, "findobj"):
+            enforce_min_font(fig)
+        return out
+    return wrapper

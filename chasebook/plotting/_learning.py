@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
+from chasebook.plotting._common import COLUMN_WIDTH, legible
 from chasebook.plotting._common import fig_ax as _fig_ax
 
 __all__ = ["plot_learning_curves", "plot_single_trials", "plot_evaluation",
@@ -14,6 +15,7 @@ _STYLE = {"annealed": dict(color="C0", ls="-", label="with annealing"),
           "constant": dict(color="C3", ls="--", label="without annealing")}
 
 
+@legible
 def plot_learning_curves(ablation, *, band: str = "minmax", baselines=None,
                          title: str | None = None, ax=None) -> Figure:
     """Fig. 3: steps to the goal (windows of 10 episodes), mean of the trials, both arms.
@@ -49,6 +51,7 @@ def plot_learning_curves(ablation, *, band: str = "minmax", baselines=None,
     return fig
 
 
+@legible
 def plot_single_trials(ablation, condition: str = "constant", *, title: str | None = None,
                        ax=None) -> Figure:
     """Fig. 4: every single trial of one arm (default: without annealing)."""
@@ -60,10 +63,11 @@ def plot_single_trials(ablation, condition: str = "constant", *, title: str | No
     ax.set_ylabel(f"steps to the goal (mean of {ablation.window} episodes)")
     ax.set_title(title or f"Single learning trials, {_STYLE[condition]['label']}")
     ax.set_ylim(bottom=0)
-    ax.legend(loc="upper right", fontsize="small", ncol=2)
+    ax.legend(loc="upper right", fontsize=9, ncol=2)
     return fig
 
 
+@legible
 def plot_evaluation(evaluations: dict, *, title: str | None = None, ax=None) -> Figure:
     """Mean steps to capture of learned trials (one dot each) beside the baselines.
 
@@ -83,10 +87,11 @@ def plot_evaluation(evaluations: dict, *, title: str | None = None, ax=None) -> 
     ax.set_yscale("log")
     ax.set_ylabel("mean steps to capture (capped at max_steps)")
     ax.set_title(title or "Greedy chasers on fresh episodes")
-    ax.legend(loc="best", fontsize="small")
+    ax.legend(loc="best", fontsize=9)
     return fig
 
 
+@legible
 def plot_eta_schedule(results: dict, *, ax=None) -> Figure:
     """eta_t and the effective NGnet step eta_t * rho over the episodes of each result."""
     fig, ax = _fig_ax(ax, (6, 3.2))
@@ -96,7 +101,7 @@ def plot_eta_schedule(results: dict, *, ax=None) -> Figure:
     ax.set_xlabel("episode")
     ax.set_ylabel("effective step size")
     ax.set_title("Annealed learning coefficient")
-    ax.legend(fontsize="small")
+    ax.legend(fontsize=9)
     return fig
 
 
@@ -113,13 +118,18 @@ def _baseline_lines(ax, baselines) -> None:
             ax.axhline(value, color=colour, lw=1, ls=":", label=f"{name} ({value:.1f})")
 
 
+@legible
 def plot_trajectory_examples(tracks, config, *, title: str | None = None) -> Figure:
     """Fig. 5: trajectories of prey (thin), A (medium) and B (thick), one panel per episode,
     drawn across the wrap-around edges, the capture marked by two arcs."""
     from chasebook.plotting._chase import plot_trajectories
 
-    fig = Figure(figsize=(3.3 * len(tracks), 3.5), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(1, len(tracks)))
+    cols = min(len(tracks), 2)
+    rows = -(-len(tracks) // cols)
+    fig = Figure(figsize=(3.7 * cols, 4.0 * rows), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    for ax in axes[len(tracks):]:
+        ax.set_visible(False)
     for k, (ax, track) in enumerate(zip(axes, tracks)):
         plot_trajectories(track, config, ax=ax)
         ax.set_title(f"episode {k + 1}: {len(track) - 1} steps", fontsize=9)

@@ -25,6 +25,7 @@ from matplotlib.patches import Circle, FancyArrowPatch, Patch
 from chasebook.chase import CHASER_A, CHASER_B, PREY, minimal_image
 from chasebook.config import ChaseConfig
 from chasebook.ngnet import NGnet
+from chasebook.plotting._common import COLUMN_WIDTH, legible
 
 __all__ = [
     "FIG1_POSITIONS",
@@ -68,6 +69,7 @@ def _torus_images(centre, radius, world_size):
             yield (cx, cy), (dx, dy)
 
 
+@legible
 def plot_chase_problem(positions=None, config: ChaseConfig | None = None, *,
                        show_observation: bool = True) -> Figure:
     """Fig. 1 of Tamakoshi & Ishii (2002) redrawn: the chase problem on a torus.
@@ -157,13 +159,14 @@ def plot_chase_problem(positions=None, config: ChaseConfig | None = None, *,
                     Line2D([], [], color=_AGENT_COLOURS["B"], ls=":",
                            label="A's $s^c$: A to B")]
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.07), ncol=3,
-              fontsize=8, frameon=False)
+              fontsize=9, frameon=False)
     ax.set_title(f"The chase problem on a {L:g} x {L:g} torus (after Fig. 1)")
     fig.tight_layout()
     return fig
 
 
 # ------------------------------------------------------------------- units of an NGnet
+@legible
 def plot_units_1d(net: NGnet, x) -> Figure:
     """Raw Gaussians g_i(x) (eq. 3) above normalized units N_i(x) (eq. 2) of a 1-D network.
 
@@ -197,7 +200,7 @@ def plot_units_1d(net: NGnet, x) -> Figure:
     top.plot(x, g.sum(axis=1), color="0.3", ls="--", lw=1.2, label="$\\sum_k g_k(x)$")
     top.set_ylabel("$g_i(x)$, eq. 3")
     top.set_title("Gaussians")
-    top.legend(fontsize=7, loc="upper right")
+    top.legend(fontsize=9, loc="upper right")
     bottom.set_ylabel("$N_i(x)$, eq. 2")
     bottom.set_title("Normalized units: a soft partition of the input ($\\sum_i N_i = 1$)")
     bottom.set_ylim(-0.03, 1.03)
@@ -206,6 +209,7 @@ def plot_units_1d(net: NGnet, x) -> Figure:
     return fig
 
 
+@legible
 def plot_units_2d(net: NGnet, extent=(-2.0, 2.0, -2.0, 2.0), resolution: int = 201) -> Figure:
     """Which normalized unit dominates where, and the network's output, for a 2-D input.
 
@@ -242,7 +246,7 @@ def plot_units_2d(net: NGnet, extent=(-2.0, 2.0, -2.0, 2.0), resolution: int = 2
     fade = ((strength - 1.0 / net.n_units) / (1.0 - 1.0 / net.n_units))[..., None]
     image = 1.0 - (1.0 - rgb) * (0.25 + 0.75 * np.clip(fade, 0.0, 1.0))
 
-    fig, (left, right) = plt.subplots(1, 2, figsize=(10.5, 4.6))
+    fig, (left, right) = plt.subplots(1, 2, figsize=(COLUMN_WIDTH, 3.9))
     left.imshow(image, origin="lower", extent=extent, interpolation="nearest")
     for i in range(net.n_units):
         c = _unit_colour(i)
@@ -265,7 +269,7 @@ def plot_units_2d(net: NGnet, extent=(-2.0, 2.0, -2.0, 2.0), resolution: int = 2
     right.plot(net.centres[:, 0], net.centres[:, 1], "o", color="w", mec="k", ms=5)
     for i in range(net.n_units):
         right.annotate(f"w={net.weights[i, 0]:.2g}", net.centres[i], xytext=(4, -11),
-                       textcoords="offset points", fontsize=7)
+                       textcoords="offset points", fontsize=9)
     right.set_title("output $y(x) = \\sum_i N_i(x)\\, w_i$")
     right.set_xlabel("$x_1$")
     right.set_ylabel("$x_2$")
@@ -276,6 +280,7 @@ def plot_units_2d(net: NGnet, extent=(-2.0, 2.0, -2.0, 2.0), resolution: int = 2
 
 
 # ------------------------------------------------------------------------ gradient check
+@legible
 def plot_gradient_check(panels: dict) -> Figure:
     """Analytic gradients against finite differences, one panel per model.
 
@@ -292,7 +297,9 @@ def plot_gradient_check(panels: dict) -> Figure:
     """
     if not panels:
         raise ValueError("panels must name at least one model")
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.6 * len(panels), 4.3), squeeze=False)
+    width = min(COLUMN_WIDTH, 3.75 * len(panels))
+    fig, axes = plt.subplots(1, len(panels), figsize=(width, 3.9),
+                             squeeze=False)
     markers = itertools.cycle("os^Dv")
     for ax, (title, groups) in zip(axes[0], panels.items()):
         lim = 0.0
@@ -309,12 +316,13 @@ def plot_gradient_check(panels: dict) -> Figure:
         ax.set_title(title, fontsize=10)
         ax.set_xlabel("analytic gradient, eqs. 6-8")
         ax.set_ylabel("finite difference of $E$")
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=9)
     fig.tight_layout()
     return fig
 
 
 # ---------------------------------------------------------------------- the 1-D regression
+@legible
 def plot_regression(x, target, net_initial: NGnet, net_final: NGnet, samples=None) -> Figure:
     """A 1-D NGnet regression before and after training.
 
@@ -340,19 +348,20 @@ def plot_regression(x, target, net_initial: NGnet, net_final: NGnet, samples=Non
         if net.input_dim != 1 or net.output_dim != 1:
             raise ValueError("plot_regression needs networks with 1-D input and output")
     x = np.asarray(x, dtype=float).reshape(-1)
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7, 5.8), sharex=True,
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(COLUMN_WIDTH, 5.8), sharex=True,
                                       gridspec_kw={"height_ratios": [3, 2]})
     if samples is not None:
-        top.plot(np.ravel(samples[0]), np.ravel(samples[1]), ".", color="0.75", ms=3,
-                 label="training samples", zorder=1)
-    top.plot(x, np.ravel(target), color="k", lw=2.2, label="target")
+        # drawn above the curves, so that the samples on the target line stay visible
+        top.plot(np.ravel(samples[0]), np.ravel(samples[1]), "o", color="tab:blue", ms=3,
+                 alpha=0.6, mew=0, label="training samples", zorder=4)
+    top.plot(x, np.ravel(target), color="k", lw=1.2, label="target")
     top.plot(x, net_initial.predict(x[:, None])[:, 0], color="tab:gray", ls="--", lw=1.4,
              label="before training")
     top.plot(x, net_final.predict(x[:, None])[:, 0], color="tab:red", lw=1.6,
              label="after training")
     top.set_ylabel("$y(x)$")
     top.set_title("Fitting by gradient steps of eq. 5")
-    top.legend(fontsize=8, loc="upper left")
+    top.legend(fontsize=9, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     before = net_initial.activations(x[:, None])
     after = net_final.activations(x[:, None])
     for i in range(net_final.n_units):
@@ -371,6 +380,7 @@ def plot_regression(x, target, net_initial: NGnet, net_final: NGnet, samples=Non
     return fig
 
 
+@legible
 def plot_learning_curve(steps, errors, *, labels=None) -> Figure:
     """Error against gradient steps, on a log scale.
 
@@ -412,11 +422,12 @@ def plot_learning_curve(steps, errors, *, labels=None) -> Figure:
     ax.set_title("Learning curve")
     ax.grid(True, which="both", color="0.92")
     if labels is not None:
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=9)
     fig.tight_layout()
     return fig
 
 
+@legible
 def plot_parameter_paths(steps, centres, sigmas) -> Figure:
     """How the centres and widths of a 1-D network move during training.
 
@@ -438,7 +449,7 @@ def plot_parameter_paths(steps, centres, sigmas) -> Figure:
     if centres.shape != sigmas.shape or centres.shape[0] != steps.shape[0]:
         raise ValueError(f"centres {centres.shape} and sigmas {sigmas.shape} must both be "
                          f"(T, M) with T = {steps.shape[0]}")
-    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 3.8))
+    fig, (left, right) = plt.subplots(1, 2, figsize=(COLUMN_WIDTH, 3.6))
     for i in range(centres.shape[1]):
         c = _unit_colour(i)
         left.plot(steps, centres[:, i], color=c, lw=1.5)

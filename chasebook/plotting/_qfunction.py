@@ -6,12 +6,14 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
+from chasebook.plotting._common import COLUMN_WIDTH, legible
 
 __all__ = ["plot_situations", "plot_q_snapshots", "draw_q_snapshot", "compass_name",
            "explorer_half_width", "draw_explorer_world", "plot_explorer_frame",
            "plot_q_over_training"]
 
 
+@legible
 def plot_situations(snapshots=None, *, ax=None) -> Figure:
     """Fig. 6 redrawn: the unit circle around the prey, A 0.5 south, B's three positions."""
     from chasebook.experiments import A_OFFSET, PAPER_DIRECTIONS, SITUATIONS
@@ -45,7 +47,7 @@ def plot_situations(snapshots=None, *, ax=None) -> Figure:
     ax.set_xlabel("x (east)")
     ax.set_ylabel("y (north)")
     ax.set_title("Situations for the Q-function snapshots")
-    ax.legend(loc="lower left", fontsize="x-small")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), fontsize=9, frameon=False)
     return fig
 
 
@@ -75,11 +77,16 @@ def draw_q_snapshot(ax, snap, *, vmin=None, vmax=None, show_path: bool = True):
     return image
 
 
+@legible
 def plot_q_snapshots(snapshots, *, title: str | None = None) -> Figure:
     """Fig. 7: chaser B's Q over its action disc for B-1, B-2 and B-3."""
-    fig = Figure(figsize=(3.4 * len(snapshots) + 0.8, 3.6), layout="constrained")
-    axes = fig.subplots(1, len(snapshots))
-    axes = np.atleast_1d(axes)
+    snapshots = list(snapshots)
+    cols = min(len(snapshots), 2)                # two per row: legible at the column width
+    rows = -(-len(snapshots) // cols)
+    fig = Figure(figsize=(3.75 * cols, 3.5 * rows), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    for ax in axes[len(snapshots):]:
+        ax.set_visible(False)
     for ax, snap in zip(axes, snapshots):
         image = draw_q_snapshot(ax, snap)
         fig.colorbar(image, ax=ax, shrink=0.8, label="Q")
@@ -146,13 +153,14 @@ def draw_explorer_world(ax, frame, *, half_width: float | None = None, legend: b
     ax.set_ylabel("y (north)")
     ax.set_title("the world around the prey", fontsize=9)
     if legend:
-        ax.legend(loc="lower left", fontsize=6, framealpha=0.8)
+        ax.legend(loc="lower left", fontsize=9, framealpha=0.8)
     return ax
 
 
+@legible
 def plot_explorer_frame(frame, *, fig: Figure | None = None, vmin=None, vmax=None,
                         show_path: bool = True, half_width: float | None = None,
-                        figsize=(7.6, 3.9)) -> Figure:
+                        figsize=(COLUMN_WIDTH, 4.2)) -> Figure:
     """One view of the Q-explorer: chaser B's Q over its action disc (heat map, search path,
     argmax) beside the world positions of the prey, A and B.
 
@@ -187,7 +195,7 @@ def plot_explorer_frame(frame, *, fig: Figure | None = None, vmin=None, vmax=Non
         h, lab = ax.get_legend_handles_labels()
         handles += h
         labels += lab
-    fig.legend(handles, labels, loc="outside lower center", ncols=4, fontsize=7, frameon=False)
+    fig.legend(handles, labels, loc="outside lower center", ncols=2, fontsize=9, frameon=False)
     snap = frame.snap
     fig.suptitle(f"after {frame.episodes} episodes (snapshot {frame.snapshot}): greedy move "
                  f"{np.degrees(snap.direction):.0f}° ({compass_name(snap.direction)}), "
@@ -195,6 +203,7 @@ def plot_explorer_frame(frame, *, fig: Figure | None = None, vmin=None, vmax=Non
     return fig
 
 
+@legible
 def plot_q_over_training(snapshots, episodes, *, title: str | None = None) -> Figure:
     """Small multiples: one situation's Q over B's action disc at successive training snapshots.
 
@@ -214,18 +223,18 @@ def plot_q_over_training(snapshots, episodes, *, title: str | None = None) -> Fi
         raise ValueError(f"need one episode count per snapshot, got {len(snapshots)} "
                          f"snapshots and {len(episodes)} episode counts")
     n = len(snapshots)
-    cols = min(n, 6)
+    cols = min(n, 3)                             # three per row: legible at the column width
     rows = int(np.ceil(n / cols))
-    fig = Figure(figsize=(2.1 * cols + 0.3, 2.35 * rows + 0.4), layout="constrained")
+    fig = Figure(figsize=(2.5 * cols, 2.75 * rows + 0.4), layout="constrained")
     axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
     for ax, snap, ep in zip(axes, snapshots, episodes):
         draw_q_snapshot(ax, snap, show_path=False)
         finite = snap.q[np.isfinite(snap.q)]
         ax.set_title(f"{ep} episodes\nQ in [{finite.min():.2f}, {finite.max():.2f}]",
-                     fontsize=8)
+                     fontsize=9)
         ax.set_xlabel("")
         ax.set_ylabel("")
-        ax.tick_params(labelsize=6)
+        ax.tick_params(labelsize=9)
     for ax in axes[n:]:
         ax.set_visible(False)
     if title:

@@ -18,6 +18,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle
 from matplotlib.patheffects import withStroke
 
+from chasebook.plotting._common import COLUMN_WIDTH, legible
 from chasebook.plotting._common import fig_ax as _fig_ax
 
 __all__ = ["plot_q_disc", "plot_mesh_search", "plot_regret_curves", "plot_mesh_coverage"]
@@ -41,6 +42,7 @@ def _heat(ax, f, centre, half_width: float, max_move: float, resolution: int, cm
                      gid="q-heat")
 
 
+@legible
 def plot_q_disc(f, *, max_move: float = 1.0, resolution: int = 201, ax=None,
                 cmap: str = "viridis", marks: Mapping | None = None,
                 title: str | None = None, colorbar: bool = True) -> Figure:
@@ -62,7 +64,7 @@ def plot_q_disc(f, *, max_move: float = 1.0, resolution: int = 201, ax=None,
         ax.plot(*np.asarray(point, dtype=float), markers[k % 5], ms=12, mec="k",
                 mfc=colors[k % 5], ls="none", label=label, zorder=5)
     if marks:
-        ax.legend(loc="lower left", fontsize="x-small", framealpha=0.85)
+        ax.legend(loc="lower left", fontsize=9, framealpha=0.85)
     ax.set_aspect("equal")
     ax.set_xlabel("$a_x$")
     ax.set_ylabel("$a_y$")
@@ -73,6 +75,7 @@ def plot_q_disc(f, *, max_move: float = 1.0, resolution: int = 201, ax=None,
     return fig
 
 
+@legible
 def plot_mesh_search(f, mesh, result, *, resolution: int = 121, window: float = 1.35,
                      cmap: str = "viridis", true_max=None, ncols: int | None = None,
                      title: str | None = None) -> Figure:
@@ -107,7 +110,7 @@ def plot_mesh_search(f, mesh, result, *, resolution: int = 121, window: float = 
                          f"has {levels + 1}")
     ncols = min(levels, 2) if ncols is None else int(ncols)
     nrows = math.ceil(levels / ncols)
-    fig = Figure(figsize=(3.7 * ncols + 0.3, 3.35 * nrows + 0.45), layout="constrained")
+    fig = Figure(figsize=(3.6 * ncols + 0.3, 3.35 * nrows + 0.6), layout="constrained")
     grid = np.atleast_1d(fig.subplots(nrows, ncols)).ravel()
     for extra in grid[levels:]:
         fig.delaxes(extra)
@@ -152,7 +155,7 @@ def plot_mesh_search(f, mesh, result, *, resolution: int = 121, window: float = 
         ax.set_aspect("equal")
         ax.set_xlabel("$a_x$")
         ax.set_ylabel("$a_y$")
-        ax.tick_params(labelsize=7)
+        ax.tick_params(labelsize=9)
         ax.set_title(f"level {n}: $I_{n}$ = {mesh.radii[n]:.3g}, {int(valid.sum())} points",
                      fontsize=9)
         for handle, label in zip(*ax.get_legend_handles_labels()):
@@ -160,12 +163,13 @@ def plot_mesh_search(f, mesh, result, *, resolution: int = 121, window: float = 
                 label = "best point $a_{n+1}$"
             handles.setdefault(label, handle)
     fig.legend(list(handles.values()), list(handles), loc="outside lower center",
-               ncol=len(handles), fontsize=8, frameon=False)
+               ncol=min(len(handles), 3), fontsize=9, frameon=False)
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
 
 
+@legible
 def plot_regret_curves(curves: Mapping, *, floor: float = 1e-9, success: float = 1e-3,
                        title: str | None = None) -> Figure:
     """Regret of an argmax method against its number of Q evaluations, over many Q-functions.
@@ -185,8 +189,8 @@ def plot_regret_curves(curves: Mapping, *, floor: float = 1e-9, success: float =
     Figure with two axes: left, the median regret (line) and the interquartile range (band)
     on log-log axes; right, the fraction of functions solved to within ``success``.
     """
-    fig = Figure(figsize=(10.5, 4.0), layout="constrained")
-    ax, ax_ok = fig.subplots(1, 2)
+    fig = Figure(figsize=(COLUMN_WIDTH, 7.0), layout="constrained")   # stacked: column width
+    ax, ax_ok = fig.subplots(2, 1, sharex=True)
     markers = "osD^vP*X"
     for k, (label, (evals, regret)) in enumerate(curves.items()):
         evals = np.asarray(evals, dtype=float)
@@ -212,7 +216,6 @@ def plot_regret_curves(curves: Mapping, *, floor: float = 1e-9, success: float =
             ax_ok.plot(evals, np.mean(regret <= success, axis=1), lw=1.8, ms=5, **style)
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("Q evaluations per search")
     ax.set_ylabel("regret (fraction of Q's range)")
     ax.set_title("median regret and interquartile range", fontsize=10)
     ax.axhline(floor, color="0.6", lw=0.8, ls=":")
@@ -221,12 +224,13 @@ def plot_regret_curves(curves: Mapping, *, floor: float = 1e-9, success: float =
     ax_ok.set_xlabel("Q evaluations per search")
     ax_ok.set_ylabel(f"fraction with regret <= {success:g}")
     ax_ok.set_title("how often the global maximum is found", fontsize=10)
-    ax.legend(loc="lower left", fontsize="x-small")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=9, frameon=False)
     if title:
         fig.suptitle(title, fontsize=11)
     return fig
 
 
+@legible
 def plot_mesh_coverage(meshes: Mapping, *, title: str | None = None) -> Figure:
     """What the levels after the first can still reach: one panel per mesh.
 
@@ -238,8 +242,12 @@ def plot_mesh_coverage(meshes: Mapping, *, title: str | None = None) -> Figure:
     ----------
     meshes : mapping of str to chasebook.Mesh
     """
-    fig = Figure(figsize=(3.7 * len(meshes), 3.9), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(1, len(meshes)))
+    cols = min(len(meshes), 2)
+    rows = -(-len(meshes) // cols)
+    fig = Figure(figsize=(3.7 * cols, 3.9 * rows), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    for ax in axes[len(meshes):]:
+        ax.set_visible(False)
     for ax, (label, mesh) in zip(axes, meshes.items()):
         xs, ys, valid = mesh.level_points(np.zeros(2), 0)
         gx, gy = np.meshgrid(xs, ys, indexing="ij")

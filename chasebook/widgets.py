@@ -400,7 +400,7 @@ def static_explorer(result: TrainResult, *, mode: str = "circle", snapshot: int 
     from matplotlib.figure import Figure
 
     from chasebook.plotting import explorer_half_width, plot_explorer_frame
-    from chasebook.plotting import COLUMN_WIDTH
+    from chasebook.plotting import FRAME_WIDTH
 
     result = _check_result(result)
     config = result.config
@@ -439,7 +439,7 @@ def static_explorer(result: TrainResult, *, mode: str = "circle", snapshot: int 
         values = np.concatenate([v.snap.q[np.isfinite(v.snap.q)] for v in views])
         vmin, vmax = float(values.min()), float(values.max())
     half_width = explorer_half_width(views)  # one world window for every frame
-    fig = Figure(figsize=(COLUMN_WIDTH, 4.2), dpi=dpi, layout="constrained")
+    fig = Figure(figsize=(FRAME_WIDTH, 4.3), dpi=dpi, layout="constrained")
 
     def draw(i):
         plot_explorer_frame(views[i], fig=fig, vmin=vmin, vmax=vmax, half_width=half_width)

@@ -1,12 +1,17 @@
 """Every figure of the plotting modules is legible in the book's text column.
 
-The book shows a figure at its natural size (100 dpi) in a column about 752 px wide.  Each
-public plotting function must therefore return a figure at most ``COLUMN_WIDTH`` inches wide
-whose smallest text is at least ``MIN_FONT_SIZE`` points, so that nothing is scaled down and
-no text is smaller than 9 pt on the page.
+The book shows a figure at its natural size (100 dpi, bounding box tightened) in a column
+752 px wide, where a captioned figure has 672 px and a cell's output 688 px.  Each public
+plotting function must return a figure whose PNG is at most 672 px wide (animations: frames of
+688 px) and whose smallest text is at least ``MIN_FONT_SIZE`` points, so that nothing is
+scaled down and no text is smaller than 9 pt on the page.
 """
 
 from __future__ import annotations
+
+import base64
+import io
+import re
 
 import matplotlib
 
@@ -14,6 +19,7 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+import PIL.Image  # noqa: E402
 import pytest  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
@@ -31,7 +37,8 @@ pytestmark = pytest.mark.filterwarnings("ignore:Animation was deleted without re
 
 CONFIG = cb.ChaseConfig()
 TINY = cb.ChaseConfig(max_steps=20, n_units=10, snapshot_every=1)
-COLUMN_PX = 752
+FIGURE_PX = 672      # a captioned figure in the book's 752 px column
+OUTPUT_PX = 688      # a cell's output area (animations, explorer frames)
 
 
 @pytest.fixture(autouse=True)
@@ -149,16 +156,31 @@ def test_every_public_plotting_function_is_checked():
 @pytest.mark.parametrize("name", sorted(BUILDERS))
 def test_figure_fits_the_column_and_no_text_is_below_the_minimum(name, trained):
     out = BUILDERS[name](trained)
-    fig = out if isinstance(out, Figure) else out._fig
-    width_px = fig.get_figwidth() * 100          # shown at 100 dpi
-    assert width_px <= COLUMN_PX, f"{name}: {width_px:.0f} px is wider than the column"
+    if name == "plot_explorer_frame":            # the explorer's frame: the output area
+        fig = out
+        assert OUTPUT_PX - 1 <= fig.get_figwidth() * 100 <= OUTPUT_PX
+    elif isinstance(out, Figure):
+        # as the notebook shows it: PNG at 100 dpi, bounding box tightened to what is drawn
+        buffer = io.BytesIO()
+        out.savefig(buffer, format="png", dpi=100, bbox_inches="tight")
+        width_px = PIL.Image.open(buffer).size[0]
+        assert width_px <= FIGURE_PX, f"{name}: {width_px} px is wider than a figure"
+        fig = out
+    else:                                        # an animation: frames of the figure's size
+        fig = out._fig
+        width_px = fig.get_figwidth() * fig.dpi
+        assert OUTPUT_PX - 1 <= width_px <= OUTPUT_PX, f"{name}: frames of {width_px} px"
     fig.draw_without_rendering()                 # tick labels exist only once drawn
     assert smallest_font_size(fig) >= MIN_FONT_SIZE, name
 
 
-def test_animation_frames_are_at_least_the_column_width():
-    anim = plotting.animate_episode(_tracks().tracks[0], CONFIG)
-    assert 700 <= anim._fig.get_figwidth() * anim._fig.dpi <= COLUMN_PX
+def test_explorer_frames_fill_the_output_area(trained):
+    from chasebook.widgets import static_explorer
+
+    html = static_explorer(trained[0], frames=2, resolution=5).data
+    frame = re.search(r'data:image/png;base64,([^"]+)"', html).group(1)
+    width = PIL.Image.open(io.BytesIO(base64.b64decode(frame))).size[0]
+    assert OUTPUT_PX - 1 <= width <= OUTPUT_PX
 
 
 def test_enforce_min_font_raises_small_texts_and_ticks():

@@ -182,7 +182,7 @@ def test_animate_episode_frames_and_last_frame(heuristic, crossing_track):
     steps = anim.frame_steps
     assert steps == list(range(len(crossing_track)))
     fig = anim._fig
-    assert len(fig.axes) == 1 and fig.dpi * fig.get_figwidth() <= 752  # column width
+    assert len(fig.axes) == 1 and fig.dpi * fig.get_figwidth() <= 688  # output width
     ax = fig.axes[0]
     assert [t.get_text() for t in ax.get_legend().get_texts()] == ["prey", "chaser A", "chaser B"]
     anim._func(0)

@@ -13,5 +13,5 @@ from chasebook.plotting._learning import *  # noqa: F401,F403
 from chasebook.plotting._ngnet import *  # noqa: F401,F403
 from chasebook.plotting._qfunction import *  # noqa: F401,F403
 from chasebook.plotting._search import *  # noqa: F401,F403
-from chasebook.plotting._common import (COLUMN_WIDTH, MIN_FONT_SIZE,  # noqa: F401
+from chasebook.plotting._common import (COLUMN_WIDTH, FRAME_WIDTH, MIN_FONT_SIZE,  # noqa: F401
                                         smallest_font_size)

@@ -24,7 +24,7 @@ from matplotlib.patches import Arc, Circle, FancyArrowPatch, Patch, Rectangle
 
 from chasebook.chase import (CASE_1, CASE_NAMES, CHASER_A, CHASER_B, PREY, minimal_image,
                              reward_case)
-from chasebook.plotting._common import COLUMN_WIDTH, legible
+from chasebook.plotting._common import COLUMN_WIDTH, FRAME_WIDTH, legible
 from chasebook.plotting._common import fig_ax as _fig_ax
 
 __all__ = [
@@ -244,7 +244,7 @@ def plot_trajectories(tracks, config, ax=None, *, captured: bool | None = None,
 
 @legible
 def animate_episode(tracks, config, *, captured: bool | None = None, max_frames: int = 60,
-                    interval: int = 350, figsize=(COLUMN_WIDTH, 5.6), dpi: int = 100,
+                    interval: int = 350, figsize=(FRAME_WIDTH, 5.2), dpi: int = 100,
                     zone: bool = True,
                     title: str | None = None, close: bool = True) -> FuncAnimation:
     """An episode as a matplotlib animation: the agents move, leaving their tracks behind.
@@ -267,8 +267,8 @@ def animate_episode(tracks, config, *, captured: bool | None = None, max_frames:
     interval : int
         Milliseconds between frames.
     figsize, dpi
-        Size of the frames: the column width at the book's 100 dpi by default, so they are
-        shown unscaled (every frame is one embedded PNG).
+        Size of the frames: the width of the book's output area at 100 dpi by default, so
+        they are shown unscaled (every frame is one embedded PNG).
     zone : bool
         Draw the capture zone.
     title : str, optional
@@ -373,7 +373,8 @@ def plot_reward_regions(xs, ys, cases, positions, config, ax=None, *,
     if legend:
         patches = [Patch(facecolor=c, edgecolor="0.4", label=CASE_NAMES[k])
                    for k, c in enumerate(CASE_COLORS)]
-        ax.legend(handles=patches, loc="lower left", fontsize=9, framealpha=0.9)
+        ax.legend(handles=patches, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2,
+                  fontsize=9, frameon=False)          # below the axes, off the data
     if title:
         ax.set_title(title, fontsize=10)
     return fig
@@ -402,7 +403,7 @@ def plot_reward_cases(examples: Sequence, config, *, titles: Sequence[str] | Non
     nrows = math.ceil(n / ncols)
     ncols = min(ncols, 3)                        # wider rows would not fit the column
     nrows = math.ceil(n / ncols)
-    fig = Figure(figsize=(2.5 * ncols, 2.6 * nrows), layout="constrained")
+    fig = Figure(figsize=(2.15 * ncols, 2.35 * nrows), layout="constrained")
     axes = np.atleast_1d(fig.subplots(nrows, ncols)).ravel()
     for k, ax in enumerate(axes):
         if k >= n:
@@ -470,7 +471,8 @@ def plot_minimal_image(positions, config, *, ax=None, title: str | None = None) 
     ax.set_aspect("equal")
     ax.set_xlabel("x")
     ax.set_ylabel("y")
-    ax.legend(loc="upper left", fontsize=9, framealpha=0.9)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, fontsize=9,
+              frameon=False)                          # below the axes, off the data
     if title:
         ax.set_title(title, fontsize=10)
     return fig
@@ -533,7 +535,8 @@ def plot_prey_rule(positions, candidates, acceptable, chosen, config, *, ax=None
     ax.set_aspect("equal")
     ax.set_xlabel("x")
     ax.set_ylabel("y")
-    ax.legend(loc="lower right", fontsize=9, framealpha=0.9)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, fontsize=9,
+              frameon=False)                          # below the axes, off the data
     if title:
         ax.set_title(title, fontsize=10)
     return fig

@@ -1,10 +1,12 @@
 """Helpers shared by the plotting modules: figure sizes and the smallest font.
 
-The book shows figures at their natural size in a text column about 752 px wide, and
-matplotlib's inline display renders them at ``figure.dpi`` = 100.  So a figure at most
-:data:`COLUMN_WIDTH` inches wide is shown unscaled, and a font of :data:`MIN_FONT_SIZE` points
-stays 9 pt (12.5 px) on the page.  Figures with more panels than fit side by side stack them
-in rows instead of growing wider.
+The book's text column is 752 px wide; a cell's output area in it is 688 px and a captioned
+figure 672 px.  matplotlib's inline display renders figures at ``figure.dpi`` = 100 (with the
+bounding box tightened to what is drawn), so a figure at most :data:`COLUMN_WIDTH` inches wide
+is shown at its natural size, unscaled, and a font of :data:`MIN_FONT_SIZE` points stays 9 pt
+(12.5 px) on the page.  Figures with more panels than fit side by side stack them in rows
+instead of growing wider.  Animations and the explorer's frames, shown as cell output, fill
+the output area: :data:`FRAME_WIDTH` inches, 688 px.
 """
 
 from __future__ import annotations
@@ -14,11 +16,14 @@ import functools
 from matplotlib.figure import Figure
 from matplotlib.text import Text
 
-__all__ = ["COLUMN_WIDTH", "MIN_FONT_SIZE", "DISPLAY_DPI", "fig_ax", "legible",
-           "smallest_font_size"]
+__all__ = ["COLUMN_WIDTH", "FRAME_WIDTH", "MIN_FONT_SIZE", "DISPLAY_DPI", "fig_ax",
+           "legible", "smallest_font_size"]
 
-#: Widest figure, in inches, that the book's column shows at 100 % (750 px at 100 dpi).
-COLUMN_WIDTH = 7.5
+#: Widest figure, in inches, that the book shows at 100 %: 650 px at 100 dpi, plus the
+#: 0.1-inch pad of the tightened bounding box on each side, 670 px (a captioned figure has 672).
+COLUMN_WIDTH = 6.5
+#: Width, in inches, of animation frames and explorer frames: the 688 px output area.
+FRAME_WIDTH = 6.88
 #: Smallest font, in points, of any text the plotting functions draw.
 MIN_FONT_SIZE = 9.0
 #: Resolution at which the notebooks and the book show figures (matplotlib's default).

@@ -28,7 +28,7 @@ def plot_learning_curves(ablation, *, band: str = "minmax", baselines=None,
     baselines : TrialEvaluation or dict, optional
         Draws horizontal lines at the heuristic and random mean steps.
     """
-    fig, ax = _fig_ax(ax, (7, 4))
+    fig, ax = _fig_ax(ax, (COLUMN_WIDTH, 3.8))
     x = ablation.episodes
     for condition in ("annealed", "constant"):
         curves = ablation.curves(condition)
@@ -55,7 +55,7 @@ def plot_learning_curves(ablation, *, band: str = "minmax", baselines=None,
 def plot_single_trials(ablation, condition: str = "constant", *, title: str | None = None,
                        ax=None) -> Figure:
     """Fig. 4: every single trial of one arm (default: without annealing)."""
-    fig, ax = _fig_ax(ax, (7, 4))
+    fig, ax = _fig_ax(ax, (COLUMN_WIDTH, 3.8))
     curves = ablation.curves(condition)
     for k, curve in enumerate(curves):
         ax.plot(ablation.episodes, curve, lw=1.2, label=f"trial {k}")
@@ -73,7 +73,7 @@ def plot_evaluation(evaluations: dict, *, title: str | None = None, ax=None) -> 
 
     ``evaluations`` maps a label (e.g. configuration name) to a TrialEvaluation.
     """
-    fig, ax = _fig_ax(ax, (7, 3.5))
+    fig, ax = _fig_ax(ax, (COLUMN_WIDTH, 3.5))
     labels = list(evaluations)
     first = evaluations[labels[0]]
     for k, label in enumerate(labels):
@@ -126,7 +126,7 @@ def plot_trajectory_examples(tracks, config, *, title: str | None = None) -> Fig
 
     cols = min(len(tracks), 2)
     rows = -(-len(tracks) // cols)
-    fig = Figure(figsize=(3.7 * cols, 4.0 * rows), layout="constrained")
+    fig = Figure(figsize=(3.25 * cols, 3.6 * rows), layout="constrained")
     axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
     for ax in axes[len(tracks):]:
         ax.set_visible(False)

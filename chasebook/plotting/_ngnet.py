@@ -189,7 +189,7 @@ def plot_units_1d(net: NGnet, x) -> Figure:
     x = np.asarray(x, dtype=float).reshape(-1)
     g = np.exp(net.log_gaussians(x[:, None]))
     act = net.activations(x[:, None])
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7, 5.2), sharex=True)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(COLUMN_WIDTH, 5.0), sharex=True)
     for i in range(net.n_units):
         c = _unit_colour(i)
         label = f"unit {i + 1}: $\\mu$ = {net.centres[i, 0]:.2g}, $\\sigma$ = {net.sigmas[i]:.2g}"
@@ -246,7 +246,7 @@ def plot_units_2d(net: NGnet, extent=(-2.0, 2.0, -2.0, 2.0), resolution: int = 2
     fade = ((strength - 1.0 / net.n_units) / (1.0 - 1.0 / net.n_units))[..., None]
     image = 1.0 - (1.0 - rgb) * (0.25 + 0.75 * np.clip(fade, 0.0, 1.0))
 
-    fig, (left, right) = plt.subplots(1, 2, figsize=(COLUMN_WIDTH, 3.9))
+    fig, (left, right) = plt.subplots(1, 2, figsize=(COLUMN_WIDTH, 3.5))
     left.imshow(image, origin="lower", extent=extent, interpolation="nearest")
     for i in range(net.n_units):
         c = _unit_colour(i)
@@ -297,7 +297,7 @@ def plot_gradient_check(panels: dict) -> Figure:
     """
     if not panels:
         raise ValueError("panels must name at least one model")
-    width = min(COLUMN_WIDTH, 3.75 * len(panels))
+    width = min(COLUMN_WIDTH, 3.25 * len(panels))
     fig, axes = plt.subplots(1, len(panels), figsize=(width, 3.9),
                              squeeze=False)
     markers = itertools.cycle("os^Dv")
@@ -405,7 +405,7 @@ def plot_learning_curve(steps, errors, *, labels=None) -> Figure:
         raise ValueError(f"errors must have {steps.shape[0]} columns, got {errors.shape}")
     if labels is not None and len(labels) != errors.shape[0]:
         raise ValueError(f"need {errors.shape[0]} labels, got {len(labels)}")
-    fig, ax = plt.subplots(figsize=(7, 3.4))
+    fig, ax = plt.subplots(figsize=(COLUMN_WIDTH, 3.4))
     for k, curve in enumerate(errors):
         # a diverged run: leave its overflowed (inf) or nan points out of the log scale
         curve = np.where(np.isfinite(curve) & (curve > 0), curve, np.nan)
@@ -449,7 +449,7 @@ def plot_parameter_paths(steps, centres, sigmas) -> Figure:
     if centres.shape != sigmas.shape or centres.shape[0] != steps.shape[0]:
         raise ValueError(f"centres {centres.shape} and sigmas {sigmas.shape} must both be "
                          f"(T, M) with T = {steps.shape[0]}")
-    fig, (left, right) = plt.subplots(1, 2, figsize=(COLUMN_WIDTH, 3.6))
+    fig, (left, right) = plt.subplots(1, 2, figsize=(COLUMN_WIDTH, 3.3))
     for i in range(centres.shape[1]):
         c = _unit_colour(i)
         left.plot(steps, centres[:, i], color=c, lw=1.5)

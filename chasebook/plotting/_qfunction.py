@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
-from chasebook.plotting._common import COLUMN_WIDTH, legible
+from chasebook.plotting._common import COLUMN_WIDTH, FRAME_WIDTH, legible
 
 __all__ = ["plot_situations", "plot_q_snapshots", "draw_q_snapshot", "compass_name",
            "explorer_half_width", "draw_explorer_world", "plot_explorer_frame",
@@ -83,7 +83,7 @@ def plot_q_snapshots(snapshots, *, title: str | None = None) -> Figure:
     snapshots = list(snapshots)
     cols = min(len(snapshots), 2)                # two per row: legible at the column width
     rows = -(-len(snapshots) // cols)
-    fig = Figure(figsize=(3.75 * cols, 3.5 * rows), layout="constrained")
+    fig = Figure(figsize=(3.25 * cols, 3.2 * rows), layout="constrained")
     axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
     for ax in axes[len(snapshots):]:
         ax.set_visible(False)
@@ -160,7 +160,7 @@ def draw_explorer_world(ax, frame, *, half_width: float | None = None, legend: b
 @legible
 def plot_explorer_frame(frame, *, fig: Figure | None = None, vmin=None, vmax=None,
                         show_path: bool = True, half_width: float | None = None,
-                        figsize=(COLUMN_WIDTH, 4.2)) -> Figure:
+                        figsize=(FRAME_WIDTH, 4.3)) -> Figure:
     """One view of the Q-explorer: chaser B's Q over its action disc (heat map, search path,
     argmax) beside the world positions of the prey, A and B.
 
@@ -225,7 +225,7 @@ def plot_q_over_training(snapshots, episodes, *, title: str | None = None) -> Fi
     n = len(snapshots)
     cols = min(n, 3)                             # three per row: legible at the column width
     rows = int(np.ceil(n / cols))
-    fig = Figure(figsize=(2.5 * cols, 2.75 * rows + 0.4), layout="constrained")
+    fig = Figure(figsize=(2.15 * cols, 2.45 * rows + 0.4), layout="constrained")
     axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
     for ax, snap, ep in zip(axes, snapshots, episodes):
         draw_q_snapshot(ax, snap, show_path=False)

@@ -110,7 +110,7 @@ def plot_mesh_search(f, mesh, result, *, resolution: int = 121, window: float = 
                          f"has {levels + 1}")
     ncols = min(levels, 2) if ncols is None else int(ncols)
     nrows = math.ceil(levels / ncols)
-    fig = Figure(figsize=(3.6 * ncols + 0.3, 3.35 * nrows + 0.6), layout="constrained")
+    fig = Figure(figsize=(3.1 * ncols + 0.3, 3.0 * nrows + 0.6), layout="constrained")
     grid = np.atleast_1d(fig.subplots(nrows, ncols)).ravel()
     for extra in grid[levels:]:
         fig.delaxes(extra)
@@ -189,7 +189,7 @@ def plot_regret_curves(curves: Mapping, *, floor: float = 1e-9, success: float =
     Figure with two axes: left, the median regret (line) and the interquartile range (band)
     on log-log axes; right, the fraction of functions solved to within ``success``.
     """
-    fig = Figure(figsize=(COLUMN_WIDTH, 7.0), layout="constrained")   # stacked: column width
+    fig = Figure(figsize=(COLUMN_WIDTH, 6.6), layout="constrained")   # stacked: column width
     ax, ax_ok = fig.subplots(2, 1, sharex=True)
     markers = "osD^vP*X"
     for k, (label, (evals, regret)) in enumerate(curves.items()):
@@ -244,7 +244,7 @@ def plot_mesh_coverage(meshes: Mapping, *, title: str | None = None) -> Figure:
     """
     cols = min(len(meshes), 2)
     rows = -(-len(meshes) // cols)
-    fig = Figure(figsize=(3.7 * cols, 3.9 * rows), layout="constrained")
+    fig = Figure(figsize=(3.25 * cols, 3.5 * rows), layout="constrained")
     axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
     for ax in axes[len(meshes):]:
         ax.set_visible(False)

@@ -57,3 +57,37 @@ def test_listing_skips_a_long_docstring(chapter, path, options):
 
 def test_there_are_listings():
     assert len(list(listings())) >= 10
+
+
+# ------------------------------------------------------------------- code cells' line length
+CODE_CELL = re.compile(r"```\{code-cell\} ipython3\n(?P<body>.*?)```", re.S)
+#: the book's code blocks show 88 characters of 12 px monospace in the 752 px column
+LONGEST_LINE = 88
+#: chapters whose visible code is held to LONGEST_LINE
+CHECKED = ("intro", "01_introduction", "02_tabular_q", "03_ngnet", "04_argmax",
+           "05_chase_task", "07_q_function")
+
+
+def visible_code_lines(text: str):
+    """(line, text) of every line of a code cell the page shows (not ``remove-cell`` or
+    ``remove-input``), options and YAML header excluded."""
+    for match in CODE_CELL.finditer(text):
+        lines = match["body"].split("\n")
+        header = []
+        if lines and lines[0] == "---":
+            end = lines.index("---", 1)
+            header, lines = lines[1:end], lines[end + 1:]
+        while lines and lines[0].startswith(":"):
+            header.append(lines.pop(0))
+        if any("remove-cell" in h or "remove-input" in h for h in header):
+            continue
+        first = text[:match.start()].count("\n") + 2
+        for k, line in enumerate(lines):
+            yield first + k, line
+
+
+@pytest.mark.parametrize("chapter", CHECKED)
+def test_code_lines_fit_the_code_block(chapter):
+    text = (BOOK / f"{chapter}.md").read_text()
+    long = [(n, len(line)) for n, line in visible_code_lines(text) if len(line) > LONGEST_LINE]
+    assert not long, f"{chapter}.md: lines longer than {LONGEST_LINE} characters: {long}"

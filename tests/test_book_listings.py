@@ -61,7 +61,7 @@ def test_there_are_listings():
 
 # ------------------------------------------------------------------- code cells' line length
 CODE_CELL = re.compile(r"```\{code-cell\} ipython3\n(?P<body>.*?)```", re.S)
-#: the book's code blocks show 88 characters of 12 px monospace in the 752 px column
+#: the book's code blocks show 88 characters of 11.8 px monospace in the 752 px column
 LONGEST_LINE = 88
 #: chapters whose visible code is held to LONGEST_LINE
 CHECKED = ("intro", "01_introduction", "02_tabular_q", "03_ngnet", "04_argmax",

@@ -380,7 +380,7 @@ def static_explorer(result: TrainResult, *, mode: str = "circle", snapshot: int 
         Number of frames, 2 .. :data:`MAX_STATIC_FRAMES`.
     resolution, dpi : int
         Heat-map grid points per axis; resolution of each frame.  Together with ``frames``
-        they set the size of the HTML (about 55 kB per frame at the defaults).
+        they set the size of the HTML (about 85 kB per frame at the defaults).
     interval : int
         Milliseconds between frames when playing.
     shared_scale : bool

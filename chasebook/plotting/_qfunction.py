@@ -72,8 +72,8 @@ def draw_q_snapshot(ax, snap, *, vmin=None, vmax=None, show_path: bool = True):
     ax.set_xlabel("action x (east)")
     ax.set_ylabel("action y (north)")
     error = getattr(snap, "direction_error", None)
-    ax.set_title(f"{snap.name}\ngreedy move off the paper's by "
-                 f"{np.degrees(error):.0f}°" if error is not None else snap.name, fontsize=9)
+    ax.set_title(f"{snap.name}\n{np.degrees(error):.0f}° off the paper's move"
+                 if error is not None else snap.name, fontsize=9)
     return image
 
 
@@ -234,6 +234,8 @@ def plot_q_over_training(snapshots, episodes, *, title: str | None = None) -> Fi
                      fontsize=9)
         ax.set_xlabel("")
         ax.set_ylabel("")
+        ax.set_xticks([-1, 0, 1])                # few ticks: the panels are small
+        ax.set_yticks([-1, 0, 1])
         ax.tick_params(labelsize=9)
     for ax in axes[n:]:
         ax.set_visible(False)

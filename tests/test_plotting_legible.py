@@ -26,6 +26,7 @@ from matplotlib.figure import Figure  # noqa: E402
 import chasebook as cb  # noqa: E402
 import chasebook.plotting as plotting  # noqa: E402
 from chasebook.chase import reward_case  # noqa: E402
+from chasebook.diagnostics import diagnostics  # noqa: E402
 from chasebook.engine import train_batch  # noqa: E402
 from chasebook.experiments import (AblationResult, evaluate_trials,  # noqa: E402
                                    q_snapshots)
@@ -133,7 +134,8 @@ BUILDERS = {
         AblationResult(TINY, t, t, window=1)),
     "plot_evaluation": lambda t: plotting.plot_evaluation(
         {"tiny": evaluate_trials(t, episodes=2)}),
-    "plot_eta_schedule": lambda t: plotting.plot_eta_schedule({"tiny": t[0]}),
+    "plot_diagnostics": lambda t: plotting.plot_diagnostics(
+        {"tiny": [diagnostics(r, states=5) for r in t], "again": [diagnostics(t[0], states=5)]}),
     "plot_trajectory_examples": lambda t: plotting.plot_trajectory_examples(
         _tracks().tracks, CONFIG, title="examples"),
     "plot_situations": lambda t: plotting.plot_situations(

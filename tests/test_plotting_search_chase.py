@@ -336,7 +336,7 @@ def test_plot_regret_curves_axes_and_curves():
     fig = plot_regret_curves(curves, floor=1e-8, success=1e-3)
     ax, ax_ok = fig.axes
     assert ax.get_xscale() == ax.get_yscale() == "log" and ax_ok.get_xscale() == "log"
-    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["method", "single"]
+    assert [t.get_text() for t in fig.legends[0].get_texts()] == ["method", "single"]
     line = ax.get_lines()[0]
     np.testing.assert_allclose(line.get_xdata(), [10, 100, 1000])
     assert line.get_ydata()[-1] == 1e-8                      # exact hits sit on the floor

@@ -224,7 +224,9 @@ def plot_regret_curves(curves: Mapping, *, floor: float = 1e-9, success: float =
     ax_ok.set_xlabel("Q evaluations per search")
     ax_ok.set_ylabel(f"fraction with regret <= {success:g}")
     ax_ok.set_title("how often the global maximum is found", fontsize=10)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=9, frameon=False)
+    handles, labels = ax.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=2, fontsize=9,
+               frameon=False)                     # under both panels, off the data
     if title:
         fig.suptitle(title, fontsize=11)
     return fig

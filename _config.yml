@@ -53,7 +53,7 @@ parse:
 
 #######################################################################################
 html:
-  favicon: ""
+  favicon: book/_static/favicon.svg   # the browser asks for one; without it, a 404
   baseurl: ""
   use_multitoc_numbering: true
   comments:
@@ -113,9 +113,13 @@ sphinx:
     # _static/ would be added to every page by Jupyter Book; book/_static is not)
     html_static_path: [book/_static]
     html_css_files: [chasebook.css]
+    # copied to the top of the site: favicon.ico, which a browser asks for on a page without
+    # <link rel="icon"> (the landing redirect index.html); the pages link favicon.svg
+    html_extra_path: [book/_extra]
     bibtex_bibfiles: [book/references.bib]
     bibtex_reference_style: author_year
-    bibtex_default_style: plain
+    # pybtex's plain entries with author-year labels (tools/sphinxext), as the citations read
+    bibtex_default_style: chasebook_author_year
     # OFFLINE: everything below replaces a CDN default by a file vendored into
     # book/_static/vendor by tools/vendor_static.py (paths relative to _static/).
     mathjax_path: vendor/mathjax/tex-chtml-full.js

@@ -20,7 +20,7 @@ all: book
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e ".[book,test,lab,pettingzoo,progress]"
+	$(PY) -m pip install --quiet -e ".[book,test,lab,pettingzoo,progress,sweep,dask]"
 	touch $(STAMP)
 
 # MathJax, RequireJS and the ipywidgets HTML manager, pinned, into book/_static/vendor
@@ -61,6 +61,7 @@ test: book chromium
 	  --hypothesis-profile=$(HYPOTHESIS_PROFILE) \
 	  --nbval-lax --nbval-current-env --nbval-cell-timeout=900 -p no:cacheprovider
 	$(PY) -m chasebook.bench --quick
+	$(PY) -m chasebook.bench --sweep --quick
 
 test-notebooks: install
 	$(PY) tools/notebooks.py $(NBVAL_DIR)

@@ -83,6 +83,18 @@ def _plane_net():
     return cb.NGnet(rng.uniform(-1, 1, (4, 2)), np.full(4, 4.0), rng.normal(size=(4, 1)))
 
 
+def _sweep_summary():
+    pd = pytest.importorskip("pandas")      # the sweep extra
+
+    rows = [dict(eta=eta, anneal=anneal, mean=m, ci_low=m - 5, ci_high=m + 5,
+                 collapse_rate=0.2)
+            for (eta, anneal), m in zip([(0.1, False), (0.1, True), (1.0, False), (1.0, True)],
+                                        [40.0, 35.0, 80.0, 60.0])]
+    summary = pd.DataFrame(rows)
+    summary.attrs.update(measure="final steps", confidence=0.95)
+    return summary
+
+
 def _mesh_search():
     f = _q_function()
     mesh = cb.Mesh.from_config(CONFIG)
@@ -145,6 +157,11 @@ BUILDERS = {
     "plot_q_over_training": lambda t: plotting.plot_q_over_training(
         [q_snapshots(t[0].agents(k)[1], resolution=11)[1] for k in (0, 1, 2)] * 2,
         [0, 1, 2] * 2, title="over training"),
+    "plot_sweep_heatmap": lambda t: plotting.plot_sweep_heatmap(
+        _sweep_summary(), "eta", "anneal", annotate="both"),
+    "plot_sweep_curves": lambda t: plotting.plot_sweep_curves(
+        {0: np.ones((3, 20)), 1: np.full((3, 20), 2.0), 2: np.zeros((2, 20))},
+        {0: "eta=0.1 anneal=False", 1: "eta=0.1 anneal=True", 2: "eta=1 anneal=True"}),
     "plot_explorer_frame": lambda t: plotting.plot_explorer_frame(
         explorer_frame(t[0], resolution=11)),
 }

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
+from chasebook.plotting._common import COLUMN_WIDTH, legible
 from chasebook.plotting._common import fig_ax as _fig_ax
 
 __all__ = ["plot_sweep_heatmap", "plot_sweep_curves"]
@@ -29,6 +30,7 @@ def _fmt(value) -> str:
     return f"{value:g}" if isinstance(value, float) else str(value)
 
 
+@legible
 def plot_sweep_heatmap(summary, x: str, y, *, annotate: str = "ci", value: str = "mean",
                        label: str | None = None, cmap: str = "viridis_r",
                        title: str | None = None, ax=None) -> Figure:
@@ -76,7 +78,7 @@ def plot_sweep_heatmap(summary, x: str, y, *, annotate: str = "ci", value: str =
         if annotate in ("collapse", "both"):
             lines.append(f"collapse {row.collapse_rate:.0%}")
         text[i][j] = "\n".join(lines)
-    width = max(5.0, 1.2 * len(x_order) + 2.5)
+    width = min(COLUMN_WIDTH, max(5.0, 1.2 * len(x_order) + 2.5))   # the book's column
     height = max(2.5, 0.75 * len(y_order) + 1.5)
     fig, ax = _fig_ax(ax, (width, height))
     image = ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, aspect="auto")
@@ -86,7 +88,7 @@ def plot_sweep_heatmap(summary, x: str, y, *, annotate: str = "ci", value: str =
         for j in range(len(x_order)):
             if text[i][j]:
                 dark = (grid[i, j] > middle) == cmap.endswith("_r")
-                ax.text(j, i, text[i][j], ha="center", va="center", fontsize=8,
+                ax.text(j, i, text[i][j], ha="center", va="center", fontsize=9,
                         color="white" if dark else "black")
     ax.set_xticks(range(len(x_order)), x_order)
     ax.set_yticks(range(len(y_order)), y_order)
@@ -98,10 +100,11 @@ def plot_sweep_heatmap(summary, x: str, y, *, annotate: str = "ci", value: str =
     default = f"{measure}: mean over seeds"
     if annotate in ("ci", "both") and conf is not None:
         default += f", {conf:.0%} bootstrap interval"
-    ax.set_title(title or default)
+    ax.set_title(title or default, fontsize=10)
     return fig
 
 
+@legible
 def plot_sweep_curves(curves, names, *, window: int = 10, band: str | None = "minmax",
                       ylabel: str | None = None, title: str | None = None, ax=None) -> Figure:
     """Windowed learning curves of several cells: the mean over seeds, shaded spread.
@@ -122,7 +125,7 @@ def plot_sweep_curves(curves, names, *, window: int = 10, band: str | None = "mi
         raise ValueError(f"band must be 'minmax', 'std' or None, got {band!r}")
     if not curves:
         raise ValueError("no curves to plot")
-    fig, ax = _fig_ax(ax, (9, 4))
+    fig, ax = _fig_ax(ax, (COLUMN_WIDTH, 4.4))
     for k, (cell, c) in enumerate(curves.items()):
         c = np.asarray(c, dtype=float)
         if c.ndim != 2:
@@ -142,5 +145,6 @@ def plot_sweep_curves(curves, names, *, window: int = 10, band: str | None = "mi
     ax.set_ylabel(ylabel or f"steps to the goal (mean of {window} episodes)")
     ax.set_ylim(bottom=0)
     ax.set_title(title or f"Learning curves per cell (mean over seeds, band: {band})")
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    ax.legend(fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=2,
+              frameon=False)                     # below the axes, off the data
     return fig

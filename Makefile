@@ -30,7 +30,18 @@ vendor:
 
 install: $(STAMP) vendor
 
+# The execution cache (_build/.jupyter_cache) is keyed on the chapters' code cells only, so a
+# change inside the package (a figure size, a default, a committed table) would keep stale
+# outputs: the cache is dropped whenever the package's sources or data change.
+PKG_HASH_CMD := find chasebook tools/sphinxext -type f \( -name '*.py' -o -name '*.npz' -o -name '*.csv' \) \
+  -not -path '*/__pycache__/*' | LC_ALL=C sort | xargs sha256sum | sha256sum | cut -c1-16
 book: install
+	@h=$$($(PKG_HASH_CMD)); \
+	if [ -d _build/.jupyter_cache ] && [ "$$(cat _build/.package-hash 2>/dev/null)" != "$$h" ]; then \
+	  echo "package sources changed since the last build: clearing the execution cache"; \
+	  rm -rf _build/.jupyter_cache; \
+	fi; \
+	mkdir -p _build && echo "$$h" > _build/.package-hash
 	$(VENV)/bin/jupyter-book build . $(JB_FLAGS)
 
 # Debian's Chromium for the browser test (playwright drives it; it never downloads a browser).

@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import functools
 import json
-import os
 import re
 import threading
 import urllib.request
@@ -45,23 +44,13 @@ from urllib.parse import urljoin, urlsplit
 
 import pytest
 
+from _browser import CHROMIUM, CHROMIUM_ARGS, unavailable
+
 pytestmark = pytest.mark.browser
 
 ROOT = Path(__file__).resolve().parents[1]
 HTML = ROOT / "_build" / "html"
 SCREENSHOTS = ROOT / "_build" / "screenshots"
-CHROMIUM = Path(os.environ.get("CHASEBOOK_CHROMIUM", "/usr/bin/chromium"))
-CHROMIUM_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
-REQUIRE = os.environ.get("CHASEBOOK_REQUIRE_BOOK") == "1"
 LOCAL_HOST = "127.0.0.1"
 
 # Minimum number of images (figures, animation frames) each page must show in its article.
@@ -122,12 +111,6 @@ DOCUMENTS = _toc_documents()
 PAGES = [f"{doc}.html" for doc in DOCUMENTS] + ["index.html", "search.html", "genindex.html"]
 
 
-def _unavailable(reason: str) -> None:
-    if REQUIRE:
-        pytest.fail(reason)
-    pytest.skip(reason)
-
-
 # --------------------------------------------------------------------------------------
 # fixtures: a local server for _build/html and one headless Chromium
 
@@ -140,7 +123,7 @@ class _QuietHandler(SimpleHTTPRequestHandler):
 @pytest.fixture(scope="module")
 def site() -> str:
     if not (HTML / "index.html").is_file():
-        _unavailable(f"{HTML} is not built: run `make book` first")
+        unavailable(f"{HTML} is not built: run `make book` first")
     handler = functools.partial(_QuietHandler, directory=str(HTML))
     server = ThreadingHTTPServer((LOCAL_HOST, 0), handler)
     thread = threading.Thread(target=server.serve_forever, daemon=True)
@@ -156,11 +139,11 @@ def site() -> str:
 @pytest.fixture(scope="module")
 def browser():
     if not CHROMIUM.is_file():
-        _unavailable(f"{CHROMIUM} is missing: run `make chromium` (Debian's chromium)")
+        unavailable(f"{CHROMIUM} is missing: run `make chromium` (Debian's chromium)")
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
-        _unavailable("playwright (python) is not installed: `pip install -e .[test]`")
+        unavailable("playwright (python) is not installed: `pip install -e .[test]`")
     with sync_playwright() as playwright:
         chromium = playwright.chromium.launch(
             executable_path=str(CHROMIUM), headless=True, args=CHROMIUM_ARGS
@@ -337,7 +320,7 @@ def test_site_has_a_favicon_ico():
     Jupyter Book without a <link rel="icon">), is an icon, not a 404."""
     icon = HTML / "favicon.ico"
     if not (HTML / "index.html").is_file():
-        _unavailable(f"{HTML} is not built: run `make book` first")
+        unavailable(f"{HTML} is not built: run `make book` first")
     assert icon.is_file(), "no favicon.ico at the top of the built site"
     data = icon.read_bytes()
     assert data[:4] == b"\x00\x00\x01\x00" and data[22:26] == b"\x89PNG", "favicon.ico is not a PNG icon"
@@ -515,7 +498,7 @@ def test_q_explorer_slider_changes_frame(site, visit):
     """Chapter 7's Q-explorer fallback (a matplotlib JS-HTML animation in a
     ``.chasebook-explorer``): moving its slider shows another frame."""
     if not (HTML / f"{EXPLORER_PAGE}.html").is_file():
-        _unavailable(f"{EXPLORER_PAGE}.html was not built")
+        unavailable(f"{EXPLORER_PAGE}.html was not built")
     v = visit(urljoin(site, f"{EXPLORER_PAGE}.html"))
     explorers = v.page.locator(".chasebook-explorer")
     if explorers.count() == 0:
@@ -559,7 +542,7 @@ def test_open_choice_table_shows_every_docstring_in_full():
     as in |a|, must not end the cell and cut the rest of the row)."""
     page = HTML / "book" / "08_reproduction_notes.html"
     if not page.is_file():
-        _unavailable(f"{page} was not built")
+        unavailable(f"{page} was not built")
     from chasebook import ChaseConfig
 
     docs = ChaseConfig.field_docs()

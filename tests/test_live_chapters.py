@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import base64
-import importlib.util
 import re
-import sys
 from pathlib import Path
 
 import nbformat
 import pytest
+
+from _browser import load_tool
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -18,16 +18,7 @@ pytest.importorskip("myst_nb")
 pytest.importorskip("pybtex")
 
 
-def _load():
-    path = ROOT / "tools" / "live_chapters.py"
-    spec = importlib.util.spec_from_file_location("chasebook_live_chapters", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-live = _load()
+live = load_tool("live_chapters")
 INDEX = live.BookIndex.build()
 WORKS = live.read_bibliography()
 CHAPTERS = [ROOT / f"{doc}.md" for doc, number in live.toc_documents() if number is not None]

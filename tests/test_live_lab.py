@@ -36,23 +36,13 @@ from pathlib import Path
 
 import pytest
 
+from _browser import CHROMIUM, CHROMIUM_ARGS, load_tool, unavailable
+
 pytestmark = pytest.mark.browser
 
 ROOT = Path(__file__).resolve().parents[1]
 CHAPTER = ROOT / "book" / "07_q_function.md"
 SCREENSHOTS = ROOT / "_build" / "screenshots"
-CHROMIUM = Path(os.environ.get("CHASEBOOK_CHROMIUM", "/usr/bin/chromium"))
-CHROMIUM_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
-REQUIRE = os.environ.get("CHASEBOOK_REQUIRE_BOOK") == "1"
 HOST = "127.0.0.1"
 RUN_TIMEOUT_S = 600  # run all cells of the chapter (quick budget; about a minute alone)
 
@@ -67,19 +57,6 @@ RAW_MARKUP = re.compile(r"\{(glue|glue:text|glue:figure|cite|cite:t|cite:p|exerc
                         r"solution-start|solution-end|literalinclude|ref|numref|doc|eval)\}")
 
 
-def _unavailable(reason: str) -> None:
-    if REQUIRE:
-        pytest.fail(reason)
-    pytest.skip(reason)
-
-
-def _live_chapters():
-    path = ROOT / "tools" / "live_chapters.py"
-    spec = importlib.util.spec_from_file_location("chasebook_live_chapters", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
 
 
 def _free_port() -> int:
@@ -109,13 +86,13 @@ def lab(tmp_path_factory):
     """A JupyterLab server on a temporary root holding chapter 7's live form."""
     for module in ("jupyterlab", "jupyterlab_myst", "jupytext", "playwright"):
         if importlib.util.find_spec(module) is None:
-            _unavailable(f"{module} is not installed: `pip install -e .[lab,test]` (make install)")
+            unavailable(f"{module} is not installed: `pip install -e .[lab,test]` (make install)")
     if not CHROMIUM.is_file():
-        _unavailable(f"{CHROMIUM} is missing: run `make chromium` (Debian's chromium)")
+        unavailable(f"{CHROMIUM} is missing: run `make chromium` (Debian's chromium)")
     base = tmp_path_factory.mktemp("lab")
     root = base / "root"
     # chapters/ one folder down, as book/ is: the chapter's ../_build cache stays inside root
-    written = _live_chapters().write_live(root / "chapters", [CHAPTER])
+    written = load_tool("live_chapters").write_live(root / "chapters", [CHAPTER])
     assert [p.name for p in written] == [CHAPTER.name]
     _write_settings(base / "settings")
     token = secrets.token_hex(16)

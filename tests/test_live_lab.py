@@ -10,11 +10,13 @@ checks what a student sees:
   ``{solution``, ``{literalinclude``, ``{ref``/``{numref``/``{doc`` text, and every inline
   expression was evaluated (none is left as its ``glued(...)`` source);
 * exercises show as "Exercise 7.k" and the reference list is there;
-* the Q-explorer's slider (typed into its readout) and a situation button each change its image.
+* the Q-explorer's slider (typed into its readout) and a situation button each change its image;
+* the pre-rendered explorer's player buttons show their icons, and no other host is asked.
 
 The server is shut down at the end.  Without Chromium, playwright or the ``lab`` extra the
 test skips, unless ``CHASEBOOK_REQUIRE_BOOK=1`` (set by ``make test``), when it fails.
-A screenshot goes to ``_build/screenshots/live-07_q_function.png``.
+Screenshots go to ``_build/screenshots/live-07_q_function.png`` and (the pre-rendered
+explorer, whose player buttons are drawn inline) ``live-07_static_explorer.png``.
 """
 
 from __future__ import annotations
@@ -34,50 +36,27 @@ from pathlib import Path
 
 import pytest
 
+from _browser import CHROMIUM, CHROMIUM_ARGS, load_tool, unavailable
+
 pytestmark = pytest.mark.browser
 
 ROOT = Path(__file__).resolve().parents[1]
 CHAPTER = ROOT / "book" / "07_q_function.md"
 SCREENSHOTS = ROOT / "_build" / "screenshots"
-CHROMIUM = Path(os.environ.get("CHASEBOOK_CHROMIUM", "/usr/bin/chromium"))
-CHROMIUM_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
-REQUIRE = os.environ.get("CHASEBOOK_REQUIRE_BOOK") == "1"
 HOST = "127.0.0.1"
 RUN_TIMEOUT_S = 600  # run all cells of the chapter (quick budget; about a minute alone)
 
 # text that only shows when the markup of the book was not converted or not evaluated
-# Requests to other hosts that the live chapter is known to make, blocked like all others but
-# not failed on: matplotlib's JS-HTML animation (the explorer's pre-rendered frames) links the
-# Font Awesome 4 stylesheet of a CDN for its play buttons (the static book strips that link;
-# live and offline, the buttons show without icons).
-KNOWN_EXTERNAL = {"https://maxcdn.bootstrapcdn.com/font-awesome/4.4.0/css/font-awesome.min.css"}
+# Requests to other hosts that the live chapter is allowed to make (blocked like all others but
+# not failed on): none.  The explorer's pre-rendered animation comes from
+# chasebook.plotting.animation_html, which drops matplotlib's CDN icon stylesheet and draws
+# the play buttons inline.
+KNOWN_EXTERNAL: set[str] = set()
 
 RAW_MARKUP = re.compile(r"\{(glue|glue:text|glue:figure|cite|cite:t|cite:p|exercise|solution|"
                         r"solution-start|solution-end|literalinclude|ref|numref|doc|eval)\}")
 
 
-def _unavailable(reason: str) -> None:
-    if REQUIRE:
-        pytest.fail(reason)
-    pytest.skip(reason)
-
-
-def _live_chapters():
-    path = ROOT / "tools" / "live_chapters.py"
-    spec = importlib.util.spec_from_file_location("chasebook_live_chapters", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
 
 
 def _free_port() -> int:
@@ -107,13 +86,13 @@ def lab(tmp_path_factory):
     """A JupyterLab server on a temporary root holding chapter 7's live form."""
     for module in ("jupyterlab", "jupyterlab_myst", "jupytext", "playwright"):
         if importlib.util.find_spec(module) is None:
-            _unavailable(f"{module} is not installed: `pip install -e .[lab,test]` (make install)")
+            unavailable(f"{module} is not installed: `pip install -e .[lab,test]` (make install)")
     if not CHROMIUM.is_file():
-        _unavailable(f"{CHROMIUM} is missing: run `make chromium` (Debian's chromium)")
+        unavailable(f"{CHROMIUM} is missing: run `make chromium` (Debian's chromium)")
     base = tmp_path_factory.mktemp("lab")
     root = base / "root"
     # chapters/ one folder down, as book/ is: the chapter's ../_build cache stays inside root
-    written = _live_chapters().write_live(root / "chapters", [CHAPTER])
+    written = load_tool("live_chapters").write_live(root / "chapters", [CHAPTER])
     assert [p.name for p in written] == [CHAPTER.name]
     _write_settings(base / "settings")
     token = secrets.token_hex(16)
@@ -295,3 +274,28 @@ def test_q_explorer_slider_and_button_change_the_image(page):
     button.click()
     after_button = _wait_image_change(page, after_slider)
     assert len({before, after_slider, after_button}) == 3
+
+
+BUTTON_ICONS = """el => Array.from(el.querySelectorAll('button')).map(b => {
+  const svg = b.querySelector('svg');
+  const box = svg ? svg.getBoundingClientRect() : null;
+  const drawn = svg ? svg.querySelectorAll('path, rect').length : 0;
+  return {title: b.title, width: box ? box.width : 0, height: box ? box.height : 0, drawn};
+})"""
+
+
+def test_static_explorer_player_buttons_show_icons_offline(page):
+    # the pre-rendered explorer (matplotlib's JS player) draws its buttons inline, with no
+    # icon font from the web (every other host is blocked; the fixture fails on any request)
+    controls = page.locator(".chasebook-explorer .anim-buttons").first
+    controls.scroll_into_view_if_needed()
+    icons = controls.evaluate(BUTTON_ICONS)
+    assert [i["title"] for i in icons] == [
+        "Decrease speed", "First frame", "Previous frame", "Play backwards", "Pause", "Play",
+        "Next frame", "Last frame", "Increase speed"]
+    blank = [i["title"] for i in icons
+             if not (i["drawn"] and i["width"] >= 8 and i["height"] >= 8)]
+    assert not blank, f"player buttons without a visible icon: {blank}"
+    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+    page.locator(".chasebook-explorer").first.screenshot(
+        path=str(SCREENSHOTS / "live-07_static_explorer.png"))

@@ -1,5 +1,8 @@
 """Plotting: one function per figure of the paper and of the book.
 
+Every figure fits the book's text column at 100 dpi (at most :data:`COLUMN_WIDTH` inches wide)
+and no text in it is smaller than :data:`MIN_FONT_SIZE` points.
+
 Every function takes plain data (arrays, dataclasses from :mod:`chasebook.experiments`) or
 package objects and returns a :class:`matplotlib.figure.Figure` (or an animation); none of them
 computes a result.  matplotlib is imported here, never by the numerical core.
@@ -20,3 +23,8 @@ from chasebook.plotting import (_chase, _learning, _ngnet, _qfunction,  # noqa: 
 __all__ = [name for module in (_chase, _learning, _ngnet, _qfunction, _search, _study, _sweep,
                                _tabular)
            for name in module.__all__]
+
+from chasebook.plotting._common import (COLUMN_WIDTH, FRAME_WIDTH,  # noqa: E402,F401
+                                        MIN_FONT_SIZE, smallest_font_size)
+
+__all__ += ["COLUMN_WIDTH", "FRAME_WIDTH", "MIN_FONT_SIZE", "smallest_font_size"]

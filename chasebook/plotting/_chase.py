@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
 from collections.abc import Mapping, Sequence
 
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.animation import FuncAnimation
+from matplotlib.animation import Animation, FuncAnimation
 from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
@@ -28,6 +29,7 @@ from matplotlib.patches import Arc, Circle, FancyArrowPatch, Patch, Rectangle
 from chasebook.chase import (CASE_1, CASE_NAMES, CHASER_A, CHASER_B, PREY, minimal_image,
                              reward_case)
 from chasebook.config import ChaseConfig
+from chasebook.plotting._common import COLUMN_WIDTH, FRAME_WIDTH, legible
 from chasebook.plotting._common import fig_ax as _fig_ax
 
 __all__ = [
@@ -38,6 +40,7 @@ __all__ = [
     "wrap_segments",
     "plot_trajectories",
     "animate_episode",
+    "animation_html",
     "plot_reward_regions",
     "plot_reward_cases",
     "plot_minimal_image",
@@ -75,6 +78,7 @@ def _torus_images(centre, radius, world_size):
             yield (cx, cy), (dx, dy)
 
 
+@legible
 def plot_chase_problem(positions=None, config: ChaseConfig | None = None, *,
                        show_observation: bool = True) -> Figure:
     """Fig. 1 of Tamakoshi & Ishii (2002) redrawn: the chase problem on a torus.
@@ -164,7 +168,7 @@ def plot_chase_problem(positions=None, config: ChaseConfig | None = None, *,
                     Line2D([], [], color=_AGENT_COLOURS["B"], ls=":",
                            label="A's $s^c$: A to B")]
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.07), ncol=3,
-              fontsize=8, frameon=False)
+              fontsize=9, frameon=False)
     ax.set_title(f"The chase problem on a {L:g} x {L:g} torus (after Fig. 1)")
     fig.tight_layout()
     return fig
@@ -308,6 +312,7 @@ def _torus_axes(ax, length: float) -> None:
 
 
 # ---------------------------------------------------------------------------- trajectories
+@legible
 def plot_trajectories(tracks, config, ax=None, *, captured: bool | None = None,
                       zone: bool = False, show_start: bool = True, legend: bool = True,
                       arc_radius: float = 0.3, title: str | None = None) -> Figure:
@@ -353,21 +358,23 @@ def plot_trajectories(tracks, config, ax=None, *, captured: bool | None = None,
             handles.append(Line2D([], [], color="k", lw=0, marker="$()$", ms=11))
             labels.append("capture")
         ax.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2,
-                  fontsize="x-small", frameon=False, handlelength=1.6, columnspacing=1.0)
+                  fontsize=9, frameon=False, handlelength=1.6, columnspacing=1.0)
     if title:
         ax.set_title(title)
     return fig
 
 
+@legible
 def animate_episode(tracks, config, *, captured: bool | None = None, max_frames: int = 60,
-                    interval: int = 350, figsize=(4.4, 4.4), dpi: int = 70, zone: bool = True,
+                    interval: int = 350, figsize=(FRAME_WIDTH, 5.2), dpi: int = 100,
+                    zone: bool = True,
                     title: str | None = None, close: bool = True) -> FuncAnimation:
     """An episode as a matplotlib animation: the agents move, leaving their tracks behind.
 
     Frame ``i`` shows the positions after step ``t_i`` and the tracks up to it, drawn across
     the wrap-around edges as in :func:`plot_trajectories`, the capture zone around the prey
     (dashed, with its copy across an edge) and, on the last frame of a captured episode, the
-    two arcs.  Embed it in a static page with ``HTML(anim.to_jshtml())``.
+    two arcs.  Embed it in a page with ``HTML(animation_html(anim))`` (:func:`animation_html`).
 
     Parameters
     ----------
@@ -382,7 +389,8 @@ def animate_episode(tracks, config, *, captured: bool | None = None, max_frames:
     interval : int
         Milliseconds between frames.
     figsize, dpi
-        Size of the frames (keep them small: every frame is one embedded PNG).
+        Size of the frames: the width of the book's output area at 100 dpi by default, so
+        they are shown unscaled (every frame is one embedded PNG).
     zone : bool
         Draw the capture zone.
     title : str, optional
@@ -414,13 +422,14 @@ def animate_episode(tracks, config, *, captured: bool | None = None, max_frames:
     _torus_axes(ax, config.world_size)
     ax.set_xticks([0, config.world_size / 2, config.world_size])   # few tick labels: every
     ax.set_yticks([0, config.world_size / 2, config.world_size])   # frame lays them out anew
-    ax.tick_params(labelsize=7)
-    ax.xaxis.label.set_size(8)
-    ax.yaxis.label.set_size(8)
+    ax.tick_params(labelsize=9)
+    ax.xaxis.label.set_size(9)
+    ax.yaxis.label.set_size(9)
     handles = [Line2D([], [], color=AGENT_STYLE[r]["color"], lw=AGENT_STYLE[r]["lw"],
                       marker=AGENT_STYLE[r]["marker"], ms=4, label=AGENT_STYLE[r]["label"])
                for r in (PREY, CHASER_A, CHASER_B)]
-    ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.85)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.03, 1.0), fontsize=9,
+              frameon=False)                # beside the torus, never over the agents
     drawn: list = []
 
     def update(i):
@@ -448,7 +457,76 @@ def animate_episode(tracks, config, *, captured: bool | None = None, max_frames:
     return anim
 
 
+# ------------------------------------------------------------------- offline animation HTML
+_SVG_OPEN = ('<svg class="chasebook-anim-icon" viewBox="0 0 16 16" width="1em" height="1em" '
+             'fill="currentColor" aria-hidden="true" focusable="false" '
+             'style="vertical-align:-0.125em">')
+_ANIMATION_ICONS: dict[str, str] = {
+    # the shapes of the Font Awesome icons matplotlib's buttons name, drawn on a 16 x 16 grid
+    "fa-minus": '<rect x="2" y="7" width="12" height="2"/>',
+    "fa-plus": '<path d="M7 2h2v5h5v2H9v5H7V9H2V7h5z"/>',
+    "fa-play": '<path d="M4 2l10 6-10 6z"/>',
+    "fa-play fa-flip-horizontal": '<path d="M12 2L2 8l10 6z"/>',
+    "fa-pause": '<path d="M3 2h4v12H3zM9 2h4v12H9z"/>',
+    "fa-step-backward": '<path d="M2 2h2v12H2zM14 2L5 8l9 6z"/>',
+    "fa-step-forward": '<path d="M12 2h2v12h-2zM2 2l9 6-9 6z"/>',
+    "fa-fast-backward": '<path d="M1 2h2v12H1zM9 2L3 8l6 6zM15 2L9 8l6 6z"/>',
+    "fa-fast-forward": '<path d="M13 2h2v12h-2zM7 2l6 6-6 6zM1 2l6 6-6 6z"/>',
+}
+_FA_LINK = re.compile(r'<link\b[^>]*\bhref="[^"]*font-awesome[^"]*"[^>]*>\s*', re.IGNORECASE)
+_FA_ICON = re.compile(r'<i\s+class="fa\s+([^"]*)"\s*>\s*</i>')
+
+
+def animation_html(anim: Animation, **kwargs) -> str:
+    """``anim.to_jshtml(**kwargs)`` made to work offline: the same player, with no web link.
+
+    matplotlib's JavaScript player links a Font Awesome stylesheet on a CDN and draws its
+    buttons with that icon font, so without a network the buttons are blank.  This returns
+    the same HTML with the ``<link>`` removed and each icon replaced by an inline SVG of the
+    same shape (in the text colour); every button keeps its ``title`` and ``aria-label``
+    ("Play", "Next frame", ...).  Show it in a notebook with ``IPython.display.HTML``.
+
+    Parameters
+    ----------
+    anim : matplotlib.animation.Animation
+    **kwargs
+        Passed to :meth:`matplotlib.animation.Animation.to_jshtml` (``fps``, ``embed_frames``,
+        ``default_mode``).
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    TypeError
+        ``anim`` is not a matplotlib animation.
+    RuntimeError
+        The player names an icon this function has no drawing for, or still links a web
+        address (a matplotlib whose player markup changed).
+    """
+    if not isinstance(anim, Animation):
+        raise TypeError(f"anim must be a matplotlib.animation.Animation, got "
+                        f"{type(anim).__name__}")
+    html = _FA_LINK.sub("", anim.to_jshtml(**kwargs))
+
+    def icon(match: re.Match) -> str:
+        name = " ".join(match.group(1).split())
+        if name not in _ANIMATION_ICONS:
+            raise RuntimeError(f"matplotlib's animation player uses the icon {name!r}, which "
+                               f"animation_html has no drawing for")
+        return _SVG_OPEN + _ANIMATION_ICONS[name] + "</svg>"
+
+    html = _FA_ICON.sub(icon, html)
+    leftover = re.search(r'<i\s+class="fa\b|\bhref="https?:|\bsrc="https?:', html)
+    if leftover:
+        raise RuntimeError(f"animation_html could not make matplotlib's player offline: it "
+                           f"still holds {html[leftover.start():leftover.start() + 60]!r}")
+    return html
+
+
 # --------------------------------------------------------------------- the reward (Fig. 2)
+@legible
 def plot_reward_regions(xs, ys, cases, positions, config, ax=None, *,
                         title: str | None = None, legend: bool = True) -> Figure:
     """Fig. 2: the capture zone and the case each position of chaser B would produce.
@@ -485,12 +563,14 @@ def plot_reward_regions(xs, ys, cases, positions, config, ax=None, *,
     if legend:
         patches = [Patch(facecolor=c, edgecolor="0.4", label=CASE_NAMES[k])
                    for k, c in enumerate(CASE_COLORS)]
-        ax.legend(handles=patches, loc="lower left", fontsize="x-small", framealpha=0.9)
+        ax.legend(handles=patches, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2,
+                  fontsize=9, frameon=False)          # below the axes, off the data
     if title:
         ax.set_title(title, fontsize=10)
     return fig
 
 
+@legible
 def plot_reward_cases(examples: Sequence, config, *, titles: Sequence[str] | None = None,
                       half_width: float = 1.6, ncols: int | None = None) -> Figure:
     """Hand-built positions, one small panel each: the zone, the three agents and the two
@@ -511,7 +591,9 @@ def plot_reward_cases(examples: Sequence, config, *, titles: Sequence[str] | Non
     n = len(examples)
     ncols = n if ncols is None else ncols
     nrows = math.ceil(n / ncols)
-    fig = Figure(figsize=(2.3 * ncols, 2.45 * nrows), layout="constrained")
+    ncols = min(ncols, 3)                        # wider rows would not fit the column
+    nrows = math.ceil(n / ncols)
+    fig = Figure(figsize=(2.15 * ncols, 2.35 * nrows), layout="constrained")
     axes = np.atleast_1d(fig.subplots(nrows, ncols)).ravel()
     for k, ax in enumerate(axes):
         if k >= n:
@@ -529,7 +611,7 @@ def plot_reward_cases(examples: Sequence, config, *, titles: Sequence[str] | Non
         for row, name in ((PREY, "prey"), (CHASER_A, "A"), (CHASER_B, "B")):
             style = AGENT_STYLE[row]
             ax.plot(*rel[row], marker=style["marker"], color=style["color"], ms=6, ls="none")
-            ax.annotate(name, rel[row], xytext=(4, 4), textcoords="offset points", fontsize=8)
+            ax.annotate(name, rel[row], xytext=(4, 4), textcoords="offset points", fontsize=9)
         half = max(half_width, 1.15 * float(np.max(np.abs(rel - prey))))
         ax.set_xlim(prey[0] - half, prey[0] + half)
         ax.set_ylim(prey[1] - half, prey[1] + half)
@@ -537,11 +619,12 @@ def plot_reward_cases(examples: Sequence, config, *, titles: Sequence[str] | Non
         ax.set_xticks([])
         ax.set_yticks([])
         if titles is not None:
-            ax.set_title(titles[k], fontsize=8)
+            ax.set_title(titles[k], fontsize=9)
     return fig
 
 
 # ----------------------------------------------------------------------- torus and moves
+@legible
 def plot_minimal_image(positions, config, *, ax=None, title: str | None = None) -> Figure:
     """The wrap-around world and the minimal image: what chaser A sees of the prey and of B.
 
@@ -578,12 +661,14 @@ def plot_minimal_image(positions, config, *, ax=None, title: str | None = None) 
     ax.set_aspect("equal")
     ax.set_xlabel("x")
     ax.set_ylabel("y")
-    ax.legend(loc="upper left", fontsize="x-small", framealpha=0.9)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, fontsize=9,
+              frameon=False)                          # below the axes, off the data
     if title:
         ax.set_title(title, fontsize=10)
     return fig
 
 
+@legible
 def plot_prey_rule(positions, candidates, acceptable, chosen, config, *, ax=None,
                    half_width: float = 1.9, title: str | None = None) -> Figure:
     """The prey's rule for one position: its candidate moves, accepted or rejected.
@@ -629,7 +714,7 @@ def plot_prey_rule(positions, candidates, acceptable, chosen, config, *, ax=None
     ax.plot(*cand[~acceptable].T, "X", color="#d62728", ms=7, ls="none", zorder=5,
             label="rejected")
     for k, c in enumerate(cand):
-        ax.annotate(str(k + 1), c, xytext=(5, 3), textcoords="offset points", fontsize=7)
+        ax.annotate(str(k + 1), c, xytext=(5, 3), textcoords="offset points", fontsize=9)
     if not np.allclose(chosen, prey):
         ax.annotate("", chosen, prey, arrowprops=dict(arrowstyle="->", lw=1.8, color="k"),
                     zorder=6)
@@ -640,12 +725,14 @@ def plot_prey_rule(positions, candidates, acceptable, chosen, config, *, ax=None
     ax.set_aspect("equal")
     ax.set_xlabel("x")
     ax.set_ylabel("y")
-    ax.legend(loc="lower right", fontsize="x-small", framealpha=0.9)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, fontsize=9,
+              frameon=False)                          # below the axes, off the data
     if title:
         ax.set_title(title, fontsize=10)
     return fig
 
 
+@legible
 def plot_move_noise(position, actions, endpoints, config, *, ax=None,
                     title: str | None = None) -> Figure:
     """Where chosen moves actually land: the radial noise of §3.1.
@@ -670,9 +757,10 @@ def plot_move_noise(position, actions, endpoints, config, *, ax=None,
                         gid="move-disc"))
     for k, a in enumerate(actions):
         color = f"C{k}"
-        ax.plot(*ends[k].T, ".", ms=2, alpha=0.35, color=color)
+        # the arrow (the chosen move) under its landing points, thin, so they stay visible
         ax.annotate("", position + a, position, arrowprops=dict(arrowstyle="->", color=color,
-                                                                lw=1.6))
+                                                                lw=1.0, alpha=0.8), zorder=2)
+        ax.plot(*ends[k].T, ".", ms=3, alpha=0.5, color=color, zorder=3)
     ax.plot(*position, "ko", ms=5)
     r = 1.15 * config.max_move
     ax.set_xlim(position[0] - r, position[0] + r)
@@ -686,6 +774,7 @@ def plot_move_noise(position, actions, endpoints, config, *, ax=None,
 
 
 # ------------------------------------------------------------------------------ baselines
+@legible
 def plot_capture_within(results: Mapping, *, ax=None, title: str | None = None) -> Figure:
     """Fraction of episodes captured within t steps, one curve per policy (log t axis).
 
@@ -708,12 +797,12 @@ def plot_capture_within(results: Mapping, *, ax=None, title: str | None = None) 
     if cap is not None:
         ax.axvline(cap, color="0.5", ls=":", lw=1)
         ax.annotate("step cap", (cap, 0.5), xytext=(-4, 0), textcoords="offset points",
-                    ha="right", fontsize=8, color="0.4")
+                    ha="right", fontsize=9, color="0.4")
     ax.set_xscale("log")
     ax.set_ylim(-0.02, 1.02)
     ax.set_xlabel("steps t")
     ax.set_ylabel("fraction captured within t steps")
-    ax.legend(loc="upper left", fontsize="small")
+    ax.legend(loc="upper left", fontsize=9)
     if title:
         ax.set_title(title)
     return fig

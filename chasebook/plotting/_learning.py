@@ -6,6 +6,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from chasebook.plotting._chase import plot_trajectories
+from chasebook.plotting._common import COLUMN_WIDTH, legible
 from chasebook.plotting._common import fig_ax as _fig_ax
 
 __all__ = ["plot_learning_curves", "plot_single_trials", "plot_evaluation",
@@ -15,6 +16,7 @@ _STYLE = {"annealed": dict(color="C0", ls="-", label="with annealing"),
           "constant": dict(color="C3", ls="--", label="without annealing")}
 
 
+@legible
 def plot_learning_curves(ablation, *, band: str = "minmax", baselines=None,
                          title: str | None = None, ax=None) -> Figure:
     """Fig. 3: steps to the goal (windows of 10 episodes), mean of the trials, both arms.
@@ -27,7 +29,7 @@ def plot_learning_curves(ablation, *, band: str = "minmax", baselines=None,
     baselines : TrialEvaluation or dict, optional
         Draws horizontal lines at the heuristic and random mean steps.
     """
-    fig, ax = _fig_ax(ax, (7, 4))
+    fig, ax = _fig_ax(ax, (COLUMN_WIDTH, 3.8))
     x = ablation.episodes
     for condition in ("annealed", "constant"):
         curves = ablation.curves(condition)
@@ -50,10 +52,11 @@ def plot_learning_curves(ablation, *, band: str = "minmax", baselines=None,
     return fig
 
 
+@legible
 def plot_single_trials(ablation, condition: str = "constant", *, title: str | None = None,
                        ax=None) -> Figure:
     """Fig. 4: every single trial of one arm (default: without annealing)."""
-    fig, ax = _fig_ax(ax, (7, 4))
+    fig, ax = _fig_ax(ax, (COLUMN_WIDTH, 3.8))
     curves = ablation.curves(condition)
     for k, curve in enumerate(curves):
         ax.plot(ablation.episodes, curve, lw=1.2, label=f"trial {k}")
@@ -61,16 +64,17 @@ def plot_single_trials(ablation, condition: str = "constant", *, title: str | No
     ax.set_ylabel(f"steps to the goal (mean of {ablation.window} episodes)")
     ax.set_title(title or f"Single learning trials, {_STYLE[condition]['label']}")
     ax.set_ylim(bottom=0)
-    ax.legend(loc="upper right", fontsize="small", ncol=2)
+    ax.legend(loc="upper right", fontsize=9, ncol=2)
     return fig
 
 
+@legible
 def plot_evaluation(evaluations: dict, *, title: str | None = None, ax=None) -> Figure:
     """Mean steps to capture of learned trials (one dot each) beside the baselines.
 
     ``evaluations`` maps a label (e.g. configuration name) to a TrialEvaluation.
     """
-    fig, ax = _fig_ax(ax, (7, 3.5))
+    fig, ax = _fig_ax(ax, (COLUMN_WIDTH, 3.5))
     labels = list(evaluations)
     first = evaluations[labels[0]]
     for k, label in enumerate(labels):
@@ -84,16 +88,17 @@ def plot_evaluation(evaluations: dict, *, title: str | None = None, ax=None) -> 
     ax.set_yscale("log")
     ax.set_ylabel("mean steps to capture (capped at max_steps)")
     ax.set_title(title or "Greedy chasers on fresh episodes")
-    ax.legend(loc="best", fontsize="small")
+    ax.legend(loc="best", fontsize=9)
     return fig
 
 
+@legible
 def plot_diagnostics(named: dict) -> Figure:
     """Why a configuration learns, or not: for each labelled list of
     :class:`chasebook.diagnostics.Diagnostics` (one per trial), the median angle between the
     chasers' greedy moves and the direction to the prey at each snapshot (90 degrees is a
     direction-blind policy), and the effective step eta_t * rho of the NGnet output."""
-    fig = Figure(figsize=(7, 3.2), layout="constrained")
+    fig = Figure(figsize=(COLUMN_WIDTH, 3.2), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
     for (label, diags), colour in zip(named.items(), ("0.5", "C3", "C0", "C2", "C4")):
         for k, d in enumerate(diags):
@@ -103,13 +108,13 @@ def plot_diagnostics(named: dict) -> Figure:
     ax1.axhline(90, color="0.5", ls=":", lw=1)
     ax1.set_xlabel("episode")
     ax1.set_ylabel("median direction error (deg)")
-    ax1.set_title("greedy move vs direction to the prey")
-    ax1.legend(fontsize="small")
+    ax1.set_title("greedy move vs direction to the prey", fontsize=10)
+    ax1.legend(fontsize=9)
     ax2.set_yscale("log")
     ax2.set_xlabel("episode")
     ax2.set_ylabel(r"$\rho\,\eta_t$")
-    ax2.set_title("effective step of the NGnet output")
-    ax2.legend(fontsize="small")
+    ax2.set_title("effective step of the NGnet output", fontsize=10)
+    ax2.legend(fontsize=9)
     return fig
 
 
@@ -126,11 +131,16 @@ def _baseline_lines(ax, baselines) -> None:
             ax.axhline(value, color=colour, lw=1, ls=":", label=f"{name} ({value:.1f})")
 
 
+@legible
 def plot_trajectory_examples(tracks, config, *, title: str | None = None) -> Figure:
     """Fig. 5: trajectories of prey (thin), A (medium) and B (thick), one panel per episode,
     drawn across the wrap-around edges, the capture marked by two arcs."""
-    fig = Figure(figsize=(min(7.0, 2.4 * len(tracks)), 2.7), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(1, len(tracks)))
+    cols = min(len(tracks), 2)
+    rows = -(-len(tracks) // cols)
+    fig = Figure(figsize=(3.25 * cols, 3.6 * rows), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    for ax in axes[len(tracks):]:
+        ax.set_visible(False)
     for k, (ax, track) in enumerate(zip(axes, tracks)):
         plot_trajectories(track, config, ax=ax)
         ax.set_title(f"episode {k + 1}: {len(track) - 1} steps", fontsize=9)

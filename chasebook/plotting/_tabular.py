@@ -21,9 +21,9 @@ def draw_grid(ax, positions, size: int, title: str | None = None) -> None:
     ax.set_aspect("equal")
     for (x, y), name, marker in zip(positions, ("A", "B", "prey"), ("s", "^", "o")):
         ax.plot(x + 0.5, y + 0.5, marker, color=GRID_COLOURS[name],
-                ms=13 if name != "prey" else 10)
+                ms=15 if name != "prey" else 10)
         if name != "prey":
             ax.text(x + 0.5, y + 0.5, name, color="white", ha="center", va="center",
-                    fontsize=7, fontweight="bold")
+                    fontsize=9, fontweight="bold")   # the book's smallest font
     if title:
         ax.set_title(title, fontsize=9)

@@ -162,9 +162,21 @@ BUILDERS = {
     "plot_sweep_curves": lambda t: plotting.plot_sweep_curves(
         {0: np.ones((3, 20)), 1: np.full((3, 20), 2.0), 2: np.zeros((2, 20))},
         {0: "eta=0.1 anneal=False", 1: "eta=0.1 anneal=True", 2: "eta=1 anneal=True"}),
+    "plot_annealing_map": lambda t: plotting.plot_annealing_map(_map_summary(), title="map"),
+    "plot_relapse_maps": lambda t: plotting.plot_relapse_maps(_map_summary(), title="relapses"),
+    "plot_cell_curves": lambda t: plotting.plot_cell_curves(
+        {"constant step, headline η₀\nη₀ = 0.1, constant": np.full((3, 20), 20.0),
+         "b": np.ones((3, 20)), "c": np.zeros((2, 20))},
+        baselines={"heuristic": 6.5}, max_steps=200),
     "plot_explorer_frame": lambda t: plotting.plot_explorer_frame(
         explorer_frame(t[0], resolution=11)),
 }
+
+
+def _map_summary():
+    from chasebook import study
+
+    return study.map_summary(study.load_table("annealing_map"))
 
 
 def test_every_public_plotting_function_is_checked():

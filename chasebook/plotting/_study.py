@@ -6,11 +6,12 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
+from chasebook.plotting._common import COLUMN_WIDTH, legible
 from chasebook.plotting._sweep import plot_sweep_heatmap
 
 __all__ = ["plot_annealing_map", "plot_relapse_maps", "plot_cell_curves"]
 
-WIDTH = 7.0
+WIDTH = COLUMN_WIDTH
 """inches: every figure of this module fits the book's text column"""
 
 
@@ -42,6 +43,7 @@ def _text_colour(image, value) -> str:
     return "black" if 0.299 * r + 0.587 * g + 0.114 * b > 0.5 else "white"
 
 
+@legible
 def plot_annealing_map(summary, *, title: str | None = None) -> Figure:
     """The map: mean evaluated steps per cell with its 95 % interval written in
     (:func:`plot_sweep_heatmap`), and the number of collapsed trials per cell.
@@ -78,6 +80,7 @@ def plot_annealing_map(summary, *, title: str | None = None) -> Figure:
     return fig
 
 
+@legible
 def plot_relapse_maps(summary, *, title: str | None = None) -> Figure:
     """Relapses per trial at 1.5x, 2x and 3x the best window so far, one heat map each
     (:func:`plot_sweep_heatmap`)."""
@@ -96,6 +99,7 @@ def plot_relapse_maps(summary, *, title: str | None = None) -> Figure:
     return fig
 
 
+@legible
 def plot_cell_curves(curves: dict, *, window: int = 10, title: str | None = None,
                      baselines: dict | None = None, max_steps: float | None = None) -> Figure:
     """Learning curves of a few cells: one panel per cell, every trial thin, their mean thick.

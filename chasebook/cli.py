@@ -436,24 +436,26 @@ def build_parser() -> argparse.ArgumentParser:
                         "finished trial is stored in --out at once, so an interrupted sweep "
                         "resumes with --resume.  Prints a summary per cell.")
     sw.add_argument("--config", choices=("headline", "paper"), default="headline",
-                    help="the base configuration (default headline)")
+                    help="the base configuration (default: headline)")
     sw.add_argument("--set", action="append", metavar="FIELD=V1,V2,...",
-                    help="an axis of the grid (repeat for more axes; cells are every "
-                    "combination)")
+                    help="an axis of the grid: a ChaseConfig field and its values (repeat for "
+                    "more axes; cells are every combination; default: none, one cell)")
     sw.add_argument("--seeds", default="0-4", help="training seeds, A-B or A,B,... "
-                    "(default 0-4)")
+                    "(default: 0-4)")
     sw.add_argument("--episodes", default=None, help="episodes per trial (default: the "
                     "configuration's, 1000)")
-    sw.add_argument("--out", required=True, help="the sweep's store directory")
+    sw.add_argument("--out", required=True, help="the sweep's store directory (required; no default)")
     sw.add_argument("--resume", action="store_true",
-                    help="continue the sweep already in --out (finished trials are skipped)")
+                    help="continue the sweep already in --out, skipping finished trials "
+                         "(default: off, and an --out that holds a sweep is refused)")
     sw.add_argument("--workers", default=None, help="local processes (default: cores)")
     sw.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                    help="run on an existing Dask scheduler, e.g. tcp://host:8786")
-    sw.add_argument("--eval-episodes", default="200", help="evaluation episodes (200)")
-    sw.add_argument("--eval-seed", default="2002", help="evaluation seed (2002)")
-    sw.add_argument("--batch", default=None, help="seeds of a cell trained together (5)")
-    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
+                    help="run on an existing Dask scheduler, e.g. tcp://host:8786 "
+                         "(default: none, a local process pool)")
+    sw.add_argument("--eval-episodes", default="200", help="evaluation episodes per trial (default: 200)")
+    sw.add_argument("--eval-seed", default="2002", help="seed of the evaluation episodes (default: 2002)")
+    sw.add_argument("--batch", default=None, help="seeds of a cell trained together in one task (default: 5)")
+    sw.add_argument("--no-progress", action="store_true", help="no progress bar (default: a bar when stderr is a terminal)")
     sw.set_defaults(func=cmd_sweep)
     return parser
 

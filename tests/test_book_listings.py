@@ -65,7 +65,7 @@ CODE_CELL = re.compile(r"```\{code-cell\} ipython3\n(?P<body>.*?)```", re.S)
 LONGEST_LINE = 88
 #: chapters whose visible code is held to LONGEST_LINE
 CHECKED = ("intro", "01_introduction", "02_tabular_q", "03_ngnet", "04_argmax",
-           "05_chase_task", "07_q_function")
+           "05_chase_task", "06_learning", "07_q_function", "08_reproduction_notes")
 
 
 def visible_code_lines(text: str):

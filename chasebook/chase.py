@@ -665,10 +665,12 @@ def validate_actions(actions: Any, config: ChaseConfig) -> np.ndarray:
             raise ValueError(f"action for {agent} must have shape (2,), got shape {a.shape}")
         if not np.all(np.isfinite(a)):
             raise ValueError(f"action for {agent} must be finite, got {a.tolist()}")
-        length = float(vector_norm(a))
+        with np.errstate(over="ignore"):    # x*x overflows for |a| beyond ~1e154: inf
+            length = float(vector_norm(a))
         if length > config.max_move + ACTION_TOLERANCE:
-            raise ValueError(f"action for {agent} has length |a| = {length:.12g} > max_move = "
-                             f"{config.max_move:g} (§3.1: |a| <= 1); actions are not clipped")
+            raise ValueError(f"action for {agent} has length |a| = {math.hypot(*a):.12g} > "
+                             f"max_move = {config.max_move:g} (§3.1: |a| <= 1); actions are "
+                             f"not clipped")
         rows.append(a)
     return np.stack(rows)
 

@@ -33,6 +33,7 @@ a continuous world. *Artificial Life and Robotics* 5, 202-206.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Mapping
 from copy import deepcopy
 from typing import Any
@@ -236,13 +237,17 @@ def action_in_disc(action: Any, agent: str, max_move: float, out_of_disc: str
         raise ValueError(f"action for {agent} must have shape (2,), got shape {a.shape}")
     if not np.all(np.isfinite(a)):
         raise ValueError(f"action for {agent} must be finite, got {a.tolist()}")
-    length = float(vector_norm(a))
+    with np.errstate(over="ignore"):        # x*x overflows for |a| beyond ~1e154: inf
+        length = float(vector_norm(a))
     if length <= max_move + ACTION_TOLERANCE:
         return a, False
     if out_of_disc == "error":
-        raise ValueError(f"action for {agent} has length |a| = {length:.12g} > max_move = "
-                         f"{max_move:g} (§3.1: |a| <= 1); pass out_of_disc='project' to scale "
-                         f"such actions onto the rim instead")
+        raise ValueError(f"action for {agent} has length |a| = {math.hypot(*a):.12g} > "
+                         f"max_move = {max_move:g} (§3.1: |a| <= 1); pass "
+                         f"out_of_disc='project' to scale such actions onto the rim instead")
+    if not math.isfinite(length):            # scale first, so that the direction survives
+        a = a / np.max(np.abs(a))
+        length = float(vector_norm(a))
     return a * (max_move / length), True
 
 

@@ -35,7 +35,7 @@ from chasebook.baselines import heuristic_policy  # noqa: E402
 from chasebook.chase import AGENTS, ChaseEnv, vector_norm  # noqa: E402
 from chasebook.config import ChaseConfig  # noqa: E402
 from chasebook.pettingzoo_env import (AGENT_NAMES, CHASER_OF, PACKAGE_AGENT,  # noqa: E402
-                                      ChaseParallelEnv, Disc)
+                                      ChaseParallelEnv, Disc, action_in_disc)
 
 SHORT = ChaseConfig(max_steps=100)
 # a small torus inside the capture zone and case 1 at any angle from either side: captures
@@ -208,6 +208,26 @@ def test_out_of_disc_project_scales_onto_the_rim_and_reports_it():
     assert [infos[n]["projections"] for n in AGENT_NAMES] == [2, 1]
     _, infos = projecting.reset()
     assert infos["chaser_0"]["projections"] == 0
+
+
+def test_huge_finite_actions_keep_their_direction_and_true_length():
+    """x*x overflows beyond |a| ~ 1e154: the projection still points the right way, and the
+    error states the true length, not inf."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                    # no overflow warning escapes
+        for a in ([3e200, 4e200], [-1e308, 1e308], [0.0, -1.7e308]):
+            projected, was = action_in_disc(np.array(a), "chaser_0", 1.0, "project")
+            assert was is True
+            expected = np.array(a) / math.hypot(*a) if math.isfinite(math.hypot(*a)) else \
+                np.array(a) / np.max(np.abs(a)) / math.hypot(*(np.array(a) / np.max(np.abs(a))))
+            np.testing.assert_allclose(projected, expected, rtol=1e-15, atol=1e-300)
+            assert abs(math.hypot(*projected) - 1.0) < 1e-15
+        with pytest.raises(ValueError, match=r"\|a\| = 5e\+200 > max_move"):
+            action_in_disc(np.array([3e200, 4e200]), "chaser_0", 1.0, "error")
+        env = ChaseEnv(SHORT, seed=0)
+        env.reset(seed=0)
+        with pytest.raises(ValueError, match=r"\|a\| = 5e\+200 > max_move"):
+            env.step({"chaser_A": np.array([3e200, 4e200]), "chaser_B": np.zeros(2)})
 
 
 @pytest.mark.parametrize("out_of_disc", ["error", "project"])

@@ -48,7 +48,7 @@ __all__ = [
     "CASE_NEITHER", "CASE_ONE_IN_ZONE", "CASE_2", "CASE_1", "CASE_NAMES",
     "ACTION_TOLERANCE",
     "Assessment", "StepOutcome",
-    "wrap_position", "minimal_image", "vector_norm", "observations", "distances",
+    "wrap_position", "minimal_image", "vector_norm", "checked_action", "observations", "distances",
     "uniform_disc_from_uniforms", "apply_move", "move_chasers",
     "reward_case", "capture_probability", "rewards_from_case", "assess",
     "prey_step", "split_step_uniforms", "initial_positions", "draw_step_randomness",
@@ -622,6 +622,27 @@ def _generator(seed: Any) -> np.random.Generator:
     return np.random.default_rng(seed)
 
 
+def checked_action(action: Any, agent: str) -> tuple[np.ndarray, float]:
+    """One chaser's action checked: a fresh float64 array of shape ``(2,)`` of finite real
+    numbers, and its length ``|a|`` (:func:`vector_norm`; ``inf`` where ``x*x`` overflows, beyond
+    about 1e154).  Whether the length is allowed is the caller's rule.
+
+    Raises
+    ------
+    ValueError
+        Naming the agent: not real numbers (see :func:`real_array`), not of shape ``(2,)``, or
+        not finite.
+    """
+    a = np.array(real_array(action, f"action for {agent}"), dtype=np.float64)
+    if a.shape != (2,):
+        raise ValueError(f"action for {agent} must have shape (2,), got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"action for {agent} must be finite, got {a.tolist()}")
+    with np.errstate(over="ignore"):
+        length = float(vector_norm(a))
+    return a, length
+
+
 def validate_actions(actions: Any, config: ChaseConfig) -> np.ndarray:
     """Check a dict of actions and stack it as ``(2, 2)`` rows ``[a_A, a_B]``.
 
@@ -660,13 +681,7 @@ def validate_actions(actions: Any, config: ChaseConfig) -> np.ndarray:
                          f"expected exactly the keys {list(AGENTS)}")
     rows = []
     for agent in AGENTS:
-        a = real_array(actions[agent], f"action for {agent}")
-        if a.shape != (2,):
-            raise ValueError(f"action for {agent} must have shape (2,), got shape {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action for {agent} must be finite, got {a.tolist()}")
-        with np.errstate(over="ignore"):    # x*x overflows for |a| beyond ~1e154: inf
-            length = float(vector_norm(a))
+        a, length = checked_action(actions[agent], agent)
         if length > config.max_move + ACTION_TOLERANCE:
             raise ValueError(f"action for {agent} has length |a| = {math.hypot(*a):.12g} > "
                              f"max_move = {config.max_move:g} (§3.1: |a| <= 1); actions are "

@@ -50,7 +50,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
     raise ImportError("chasebook.pettingzoo_env needs PettingZoo and Gymnasium: "
                       "pip install chasebook[pettingzoo]") from exc
 
-from chasebook.chase import (ACTION_TOLERANCE, AGENTS, ChaseEnv, real_array,
+from chasebook.chase import (ACTION_TOLERANCE, AGENTS, ChaseEnv, checked_action,
                              uniform_disc_from_uniforms, vector_norm)
 from chasebook.config import ChaseConfig
 from chasebook.render import EpisodeFrames, RenderModes
@@ -232,13 +232,7 @@ def action_in_disc(action: Any, agent: str, max_move: float, out_of_disc: str
         other objects are refused, as by :func:`chasebook.chase.real_array`), not finite, or
         ``|a| > max_move`` under ``"error"``.
     """
-    a = np.array(real_array(action, f"action for {agent}"), dtype=np.float64)  # a fresh copy
-    if a.shape != (2,):
-        raise ValueError(f"action for {agent} must have shape (2,), got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"action for {agent} must be finite, got {a.tolist()}")
-    with np.errstate(over="ignore"):        # x*x overflows for |a| beyond ~1e154: inf
-        length = float(vector_norm(a))
+    a, length = checked_action(action, agent)          # a fresh copy, and |a|
     if length <= max_move + ACTION_TOLERANCE:
         return a, False
     if out_of_disc == "error":

@@ -31,6 +31,8 @@ to get a fresh one.
 
 from __future__ import annotations
 
+import argparse
+
 import copy
 import re
 import sys
@@ -501,11 +503,17 @@ def write_live(outdir: Path, chapters: list[Path] | None = None) -> list[Path]:
 
 
 def main(argv: list[str]) -> int:
-    if not argv:
-        print(__doc__, file=sys.stderr)
-        return 2
-    written = write_live(Path(argv[0]), [Path(a) for a in argv[1:]])
-    print(f"{len(written)} live chapter(s) written to {argv[0]}")
+    parser = argparse.ArgumentParser(
+        prog="python tools/live_chapters.py",
+        description="Write the live copies of the chapters (jupytext MyST .md for JupyterLab "
+                    "with jupyterlab-myst) into OUTDIR.")
+    parser.add_argument("outdir", type=Path, help="folder of the live copies, created if "
+                        "needed (make lab uses live/)")
+    parser.add_argument("chapters", type=Path, nargs="*", default=[], metavar="CHAPTER.md",
+                        help="chapters to convert (default: every chapter of _toc.yml)")
+    args = parser.parse_args(argv)
+    written = write_live(args.outdir, args.chapters)
+    print(f"{len(written)} live chapter(s) written to {args.outdir}")
     return 0
 
 

@@ -392,11 +392,19 @@ def _python_string(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def _convert_markdown_cells(notebook, converter: Converter) -> None:
+def _convert_markdown_cells(notebook, converter: Converter,
+                            attachments: dict | None = None) -> None:
+    """Convert every markdown cell in place (dropping cells left empty) and append the
+    chapter's reference list.  With ``attachments``, the dict the converter fills while it
+    converts one cell is attached to that cell."""
     kept = []
     for cell in notebook.cells:
         if cell.cell_type == "markdown":
+            if attachments is not None:
+                attachments.clear()
             cell.source = converter.markdown(cell.source).strip("\n")
+            if attachments:
+                cell["attachments"] = copy.deepcopy(attachments)
             if not cell.source.strip():
                 continue
         kept.append(cell)
@@ -466,20 +474,7 @@ def download_notebook(executed, source: Path, index: BookIndex | None = None,
         raise KeyError(f"{source.name}: nothing glued as {name!r} with an image")
 
     converter = Converter(source.stem, index, works, source.parent, glue_role, glue_figure, plain=True)
-    kept = []
-    for cell in notebook.cells:
-        if cell.cell_type == "markdown":
-            attachments.clear()
-            cell.source = converter.markdown(cell.source).strip("\n")
-            if attachments:
-                cell["attachments"] = copy.deepcopy(attachments)
-            if not cell.source.strip():
-                continue
-        kept.append(cell)
-    notebook.cells = kept
-    references = converter.references()
-    if references:
-        notebook.cells.append(nbformat.v4.new_markdown_cell(references))
+    _convert_markdown_cells(notebook, converter, attachments)
     return notebook
 
 

@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import functools
 
+import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.text import Text
 
 __all__ = ["COLUMN_WIDTH", "FRAME_WIDTH", "MIN_FONT_SIZE", "DISPLAY_DPI", "fig_ax",
-           "legible", "smallest_font_size"]
+           "legible", "panel_grid", "smallest_font_size"]
 
 #: Widest figure, in inches, that the book shows at 100 %: 650 px at 100 dpi, plus the
 #: 0.1-inch pad of the tightened bounding box on each side, 670 px (a captioned figure has 672).
@@ -37,6 +38,20 @@ def fig_ax(ax, size):
         fig = Figure(figsize=size, layout="constrained")
         return fig, fig.add_subplot()
     return ax.figure, ax
+
+
+def panel_grid(n_panels: int, panel_height: float, panel_width: float = 3.25,
+               max_cols: int = 2):
+    """A constrained-layout figure of ``n_panels`` small multiples, ``max_cols`` per row (two
+    panels of 3.25 in fill the column), and its first ``n_panels`` axes; the grid's spare
+    axes are hidden."""
+    cols = min(n_panels, max_cols)
+    rows = -(-n_panels // cols)
+    fig = Figure(figsize=(panel_width * cols, panel_height * rows), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    for ax in axes[n_panels:]:
+        ax.set_visible(False)
+    return fig, axes[:n_panels]
 
 
 def _texts(fig):

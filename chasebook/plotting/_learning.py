@@ -6,7 +6,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from chasebook.plotting._chase import plot_trajectories
-from chasebook.plotting._common import COLUMN_WIDTH, legible
+from chasebook.plotting._common import COLUMN_WIDTH, legible, panel_grid
 from chasebook.plotting._common import fig_ax as _fig_ax
 
 __all__ = ["plot_learning_curves", "plot_single_trials", "plot_evaluation",
@@ -135,12 +135,7 @@ def _baseline_lines(ax, baselines) -> None:
 def plot_trajectory_examples(tracks, config, *, title: str | None = None) -> Figure:
     """Fig. 5: trajectories of prey (thin), A (medium) and B (thick), one panel per episode,
     drawn across the wrap-around edges, the capture marked by two arcs."""
-    cols = min(len(tracks), 2)
-    rows = -(-len(tracks) // cols)
-    fig = Figure(figsize=(3.25 * cols, 3.6 * rows), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
-    for ax in axes[len(tracks):]:
-        ax.set_visible(False)
+    fig, axes = panel_grid(len(tracks), 3.6)
     for k, (ax, track) in enumerate(zip(axes, tracks)):
         plot_trajectories(track, config, ax=ax)
         ax.set_title(f"episode {k + 1}: {len(track) - 1} steps", fontsize=9)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
-from chasebook.plotting._common import COLUMN_WIDTH, FRAME_WIDTH, legible
+from chasebook.plotting._common import FRAME_WIDTH, legible, panel_grid
 
 from chasebook.situations import A_OFFSET, PAPER_DIRECTIONS, SITUATIONS
 
@@ -79,12 +79,7 @@ def draw_q_snapshot(ax, snap, *, vmin=None, vmax=None, show_path: bool = True):
 def plot_q_snapshots(snapshots, *, title: str | None = None) -> Figure:
     """Fig. 7: chaser B's Q over its action disc for B-1, B-2 and B-3."""
     snapshots = list(snapshots)
-    cols = min(len(snapshots), 2)                # two per row: legible at the column width
-    rows = -(-len(snapshots) // cols)
-    fig = Figure(figsize=(3.25 * cols, 3.2 * rows), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
-    for ax in axes[len(snapshots):]:
-        ax.set_visible(False)
+    fig, axes = panel_grid(len(snapshots), 3.2)  # two per row: legible at the column width
     for ax, snap in zip(axes, snapshots):
         image = draw_q_snapshot(ax, snap)
         fig.colorbar(image, ax=ax, shrink=0.8, label="Q")

@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle
 from matplotlib.patheffects import withStroke
 
-from chasebook.plotting._common import COLUMN_WIDTH, legible
+from chasebook.plotting._common import COLUMN_WIDTH, legible, panel_grid
 from chasebook.plotting._common import fig_ax as _fig_ax
 
 __all__ = ["plot_q_disc", "plot_mesh_search", "plot_regret_curves", "plot_mesh_coverage"]
@@ -244,12 +244,7 @@ def plot_mesh_coverage(meshes: Mapping, *, title: str | None = None) -> Figure:
     ----------
     meshes : mapping of str to chasebook.Mesh
     """
-    cols = min(len(meshes), 2)
-    rows = -(-len(meshes) // cols)
-    fig = Figure(figsize=(3.25 * cols, 3.5 * rows), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
-    for ax in axes[len(meshes):]:
-        ax.set_visible(False)
+    fig, axes = panel_grid(len(meshes), 3.5)
     for ax, (label, mesh) in zip(axes, meshes.items()):
         xs, ys, valid = mesh.level_points(np.zeros(2), 0)
         gx, gy = np.meshgrid(xs, ys, indexing="ij")

@@ -126,8 +126,9 @@ def _geometry(p, world, half, g):
     g[10] = _norm(g[4], g[5])
 
 @_jit
-def _move_one(moved, row, pos, ax, ay, z, prm):
-    """``chase.apply_move`` for one chaser: moved[row] from pos[row], action, draw z."""
+def _move_one(moved, row, pos, ax, ay, z, prm, executed):
+    """``chase.apply_move`` for one chaser: moved[row] from pos[row], action, draw z; the move
+    made (``chase.executed_move``) into executed (2,)."""
     world = prm[_L]
     largest = _npmax(abs(ax), abs(ay))
     moving = largest > 0.0
@@ -141,8 +142,10 @@ def _move_one(moved, row, pos, ax, ay, z, prm):
     radius = _npmin(_npmax(length + prm[_NOISE] * z, 0.0), prm[_MAX_MOVE])
     if not moving:
         radius = 0.0
-    moved[row, 0] = _wrap(pos[row, 0] + radius * dx, world)
-    moved[row, 1] = _wrap(pos[row, 1] + radius * dy, world)
+    executed[0] = radius * dx
+    executed[1] = radius * dy
+    moved[row, 0] = _wrap(pos[row, 0] + executed[0], world)
+    moved[row, 1] = _wrap(pos[row, 1] + executed[1], world)
 
 @_jit
 def _in_position(tpx, tpy, tox, toy, d_prey, d_other, cos_max):
@@ -184,13 +187,15 @@ def _reward(case, captured, prm):
     return prm[_R_CASE1]
 
 @_jit
-def _move_trial(k, pos, actions, a_row, z, prm, moved, geo, total):
-    """Both chasers' moves (``chase.move_chasers``) and the geometry after them."""
+def _move_trial(k, pos, actions, a_row, z, prm, moved, geo, total, executed):
+    """Both chasers' moves (``chase.move_chasers``), the moves made (rows a_row, a_row + 1 of
+    executed) and the geometry after them."""
     moved[k, 0, 0] = pos[k, 0, 0]
     moved[k, 0, 1] = pos[k, 0, 1]
-    _move_one(moved[k], 1, pos[k], actions[a_row, 0], actions[a_row, 1], z[k, 0], prm)
+    _move_one(moved[k], 1, pos[k], actions[a_row, 0], actions[a_row, 1], z[k, 0], prm,
+              executed[a_row])
     _move_one(moved[k], 2, pos[k], actions[a_row + 1, 0], actions[a_row + 1, 1], z[k, 1],
-              prm)
+              prm, executed[a_row + 1])
     g = geo[k]
     _geometry(moved[k], prm[_L], prm[_HALF], g)
     total[k] = -(g[8] + g[9])
@@ -235,9 +240,9 @@ def _finish_trial(k, moved, geo, exp_total, u, cos_a, sin_a, prm, out):
 
 # ----------------------------------------------------------------- world kernels
 @_jit
-def _world_move(pos, actions, z, prm, moved, geo, total):
+def _world_move(pos, actions, z, prm, moved, geo, total, executed):
     for k in range(pos.shape[0]):
-        _move_trial(k, pos, actions, 2 * k, z, prm, moved, geo, total)
+        _move_trial(k, pos, actions, 2 * k, z, prm, moved, geo, total, executed)
 
 @_jit
 def _world_finish(moved, geo, exp_total, u, cos_a, sin_a, prm, out, case, prob, captured,
@@ -314,10 +319,11 @@ def prey_angles_into(u_angle: np.ndarray, angle: np.ndarray, cos_out: np.ndarray
     np.sin(angle, out=sin_out)
 
 
-def world_move(pos, actions, z, prm, moved, geo, total):
-    """First half of the step for b trials: moved positions (b, 3, 2), geometry (b, 11) and
-    ``total = -(D_pA + D_pB)`` (b,).  ``actions`` is (2b, 2), rows A, B of each trial."""
-    _world_move(pos, actions, z, prm, moved, geo, total)
+def world_move(pos, actions, z, prm, moved, geo, total, executed):
+    """First half of the step for b trials: moved positions (b, 3, 2), geometry (b, 11),
+    ``total = -(D_pA + D_pB)`` (b,) and the moves made, ``executed`` (2b, 2).  ``actions`` is
+    (2b, 2), rows A, B of each trial."""
+    _world_move(pos, actions, z, prm, moved, geo, total, executed)
 
 
 def engine_finish(moved, geo, exp_total, u, cos_a, sin_a, prm, pos, t, ret, reward, final,
@@ -369,7 +375,8 @@ def step_positions(positions, actions, z, u, config: ChaseConfig) -> StepOutcome
     moved = np.empty((n, 3, 2))
     geo = np.empty((n, GEOMETRY_SIZE))
     total = np.empty(n)
-    _world_move(p, a, zz, prm, moved, geo, total)
+    executed = np.empty((2 * n, 2))
+    _world_move(p, a, zz, prm, moved, geo, total, executed)
     cos_a, sin_a = prey_angles(uu)
     out = np.empty((n, 3, 2))
     case = np.empty(n, dtype=np.int64)
@@ -381,4 +388,5 @@ def step_positions(positions, actions, z, u, config: ChaseConfig) -> StepOutcome
     return StepOutcome(out.reshape(lead + (3, 2)), moved.reshape(lead + (3, 2)),
                        reward.reshape(lead), captured.reshape(lead), case.reshape(lead),
                        prob.reshape(lead), geo[:, 8].reshape(lead).copy(),
-                       geo[:, 9].reshape(lead).copy(), geo[:, 10].reshape(lead).copy())
+                       geo[:, 9].reshape(lead).copy(), geo[:, 10].reshape(lead).copy(),
+                       executed.reshape(lead + (2, 2)))

@@ -49,10 +49,10 @@ __all__ = [
     "ACTION_TOLERANCE",
     "Assessment", "StepOutcome",
     "wrap_position", "minimal_image", "vector_norm", "checked_action", "observations", "distances",
-    "uniform_disc_from_uniforms", "apply_move", "move_chasers",
+    "uniform_disc_from_uniforms", "executed_move", "apply_move", "move_chasers", "after_a_move",
     "reward_case", "capture_probability", "rewards_from_case", "assess",
     "prey_step", "split_step_uniforms", "initial_positions", "draw_step_randomness",
-    "step_positions", "validate_actions", "real_array", "ChaseEnv",
+    "step_positions", "validate_actions", "real_array", "require_simultaneous", "ChaseEnv",
 ]
 
 AGENTS: tuple[str, str] = ("chaser_A", "chaser_B")
@@ -235,9 +235,8 @@ def uniform_disc_from_uniforms(radius_u: np.ndarray, angle_u: np.ndarray,
     return np.stack([r * np.cos(angle), r * np.sin(angle)], axis=-1)
 
 
-def apply_move(position: np.ndarray, action: np.ndarray, z: np.ndarray,
-               config: ChaseConfig) -> np.ndarray:
-    """Move a chaser by its action with noise on the radius (§3.1 of Tamakoshi & Ishii (2002)).
+def executed_move(action: np.ndarray, z: np.ndarray, config: ChaseConfig) -> np.ndarray:
+    """The move a chaser actually makes for its chosen action (§3.1 of Tamakoshi & Ishii (2002)).
 
     "When the agent takes an action, a small Gaussian noise is added to the radial of the action
     selected."  The actual move has direction ``a / |a|`` and length
@@ -246,21 +245,19 @@ def apply_move(position: np.ndarray, action: np.ndarray, z: np.ndarray,
 
     Parameters
     ----------
-    position : array_like, shape (..., 2)
-        Current positions.
     action : array_like, shape (..., 2)
         Chosen moves, ``|a| <= max_move`` (not checked here; see :func:`validate_actions`).
     z : array_like, shape (...)
         Standard normal draws, one per move.
     config : ChaseConfig
-        Uses ``action_noise``, ``max_move`` and ``world_size``.
+        Uses ``action_noise`` and ``max_move``.
 
     Returns
     -------
     numpy.ndarray, shape (..., 2)
-        New positions wrapped into ``[0, L)``.
+        The displacement ``clip(|a| + action_noise * z, 0, max_move) * a / |a|`` (zero for a
+        zero action), before wrapping; its length is at most ``max_move``.
     """
-    position = np.asarray(position, dtype=np.float64)
     action = np.asarray(action, dtype=np.float64)
     z = np.asarray(z, dtype=np.float64)
     # |a| and a/|a| via the larger component, so that a tiny action (whose x*x would underflow
@@ -273,7 +270,30 @@ def apply_move(position: np.ndarray, action: np.ndarray, z: np.ndarray,
     length = largest * scaled_length
     radius = np.minimum(np.maximum(length + config.action_noise * z, 0.0), config.max_move)
     radius = np.where(moving, radius, 0.0)
-    return wrap_position(position + radius[..., None] * direction, config.world_size)
+    return radius[..., None] * direction
+
+
+def apply_move(position: np.ndarray, action: np.ndarray, z: np.ndarray,
+               config: ChaseConfig) -> np.ndarray:
+    """Move a chaser by its action with noise on the radius (§3.1 of Tamakoshi & Ishii (2002)).
+
+    The new position is ``position + executed_move(action, z, config)``, wrapped into
+    ``[0, L)``.
+
+    Parameters
+    ----------
+    position : array_like, shape (..., 2)
+        Current positions.
+    action, z, config
+        As for :func:`executed_move`.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 2)
+        New positions wrapped into ``[0, L)``.
+    """
+    position = np.asarray(position, dtype=np.float64)
+    return wrap_position(position + executed_move(action, z, config), config.world_size)
 
 
 def move_chasers(positions: np.ndarray, actions: np.ndarray, z: np.ndarray,
@@ -298,9 +318,40 @@ def move_chasers(positions: np.ndarray, actions: np.ndarray, z: np.ndarray,
     numpy.ndarray, shape (..., 3, 2)
         A new array; the prey row is copied unchanged.
     """
+    return _moved(positions, executed_move(actions, z, config), config)
+
+
+def _moved(positions: np.ndarray, executed: np.ndarray, config: ChaseConfig) -> np.ndarray:
+    """Positions (..., 3, 2) with the chasers' rows moved by ``executed`` (..., 2, 2)."""
     p = _check_positions(positions)
     moved = np.array(p, dtype=np.float64, copy=True)
-    moved[..., CHASER_A:, :] = apply_move(p[..., CHASER_A:, :], actions, z, config)
+    moved[..., CHASER_A:, :] = wrap_position(p[..., CHASER_A:, :] + executed, config.world_size)
+    return moved
+
+
+def after_a_move(positions: np.ndarray, action_a: np.ndarray, z_a: np.ndarray,
+                 config: ChaseConfig) -> np.ndarray:
+    """The positions B decides from when it sees A's move (``decision_order='a_then_b'``).
+
+    Parameters
+    ----------
+    positions : array_like, shape (..., 3, 2)
+        Rows ``[prey, A, B]`` at the start of the step.
+    action_a : array_like, shape (..., 2)
+        A's chosen move.
+    z_a : array_like, shape (...)
+        A's radial noise draw of the step (the first of :func:`draw_step_randomness`'s two).
+    config : ChaseConfig
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., 3, 2)
+        A new array: A moved exactly as :func:`step_positions` will move it; prey and B as
+        they were.
+    """
+    p = _check_positions(positions)
+    moved = np.array(p, dtype=np.float64, copy=True)
+    moved[..., CHASER_A, :] = apply_move(p[..., CHASER_A, :], action_a, z_a, config)
     return moved
 
 
@@ -544,6 +595,8 @@ class StepOutcome(NamedTuple):
     """D_pB at assessment"""
     d_ab: np.ndarray
     """D_AB at assessment"""
+    executed: np.ndarray
+    """``(..., 2, 2)`` the moves A and B actually made (:func:`executed_move`), before wrapping"""
 
 
 def step_positions(positions: np.ndarray, actions: np.ndarray, z: np.ndarray, u: np.ndarray,
@@ -571,7 +624,8 @@ def step_positions(positions: np.ndarray, actions: np.ndarray, z: np.ndarray, u:
     -------
     StepOutcome
     """
-    moved = move_chasers(positions, actions, z, config)
+    executed = executed_move(actions, z, config)
+    moved = _moved(positions, executed, config)
     capture_u, radius_u, angle_u = split_step_uniforms(u)
     g = _geometry(moved, config.world_size)
     result = _assess(g, capture_u, config)
@@ -579,7 +633,7 @@ def step_positions(positions: np.ndarray, actions: np.ndarray, z: np.ndarray, u:
     final = np.array(moved, copy=True)
     final[..., PREY, :] = np.where(result.captured[..., None], moved[..., PREY, :], new_prey)
     return StepOutcome(final, moved, result.reward, result.captured, result.case,
-                       result.capture_probability, g.d_pa, g.d_pb, g.d_ab)
+                       result.capture_probability, g.d_pa, g.d_pb, g.d_ab, executed)
 
 
 def real_array(value: Any, what: str) -> np.ndarray:
@@ -690,6 +744,16 @@ def validate_actions(actions: Any, config: ChaseConfig) -> np.ndarray:
     return np.stack(rows)
 
 
+def require_simultaneous(config: ChaseConfig, api: str) -> None:
+    """``ValueError`` unless both chasers decide from one observation: an API that takes both
+    actions in one call cannot give B the positions after A's move (open choice 6)."""
+    if config.decision_order != "simultaneous":
+        raise ValueError(f"{api} takes both chasers' actions in one call, so it cannot show B "
+                         f"A's move: ChaseConfig.decision_order must be 'simultaneous', got "
+                         f"{config.decision_order!r} (ChaseEnv.observe_after_a and the training "
+                         f"functions run 'a_then_b')")
+
+
 # ----------------------------------------------------------------------------- environment
 class ChaseEnv:
     """The chase problem of §3.1-3.2 of Tamakoshi & Ishii (2002) as a parallel environment.
@@ -723,6 +787,11 @@ class ChaseEnv:
     the positions after the prey's move: the ``s'`` each chaser bootstraps from and acts on next.
     A capture terminates the episode; otherwise reaching ``config.max_steps`` truncates it.
 
+    **B sees A's move** (``config.decision_order == "a_then_b"``, open choice 6): a step is
+    then two calls.  :meth:`observe_after_a` takes A's action, draws the step's randomness (the
+    same draws, in the same order), moves A and returns the observation B decides from; then
+    :meth:`step` takes both actions (A's must be the one given) and finishes the step.
+
     ``agents`` always lists both chasers (both act until the episode ends together); the
     PettingZoo adapter empties its own ``agents`` at the end of an episode.
     """
@@ -747,6 +816,7 @@ class ChaseEnv:
         self._steps = 0
         self._captured = False
         self._done = False
+        self._pending: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     # -------------------------------------------------------------------------- properties
     @property
@@ -807,6 +877,7 @@ class ChaseEnv:
         self._steps = 0
         self._captured = False
         self._done = False
+        self._pending = None
         self.agents = list(AGENTS)
         g = _geometry(positions[None], self.config.world_size)
         case = _case_from_geometry(g, self.config)
@@ -837,8 +908,9 @@ class ChaseEnv:
             True for both when ``max_steps`` is reached without a capture.
         infos : dict of str to dict
             Per agent: ``case``, ``capture_probability``, ``captured`` and ``distances``
-            (``D_pA, D_pB, D_AB``) at assessment, ``positions`` (copy, after the step) and
-            ``step`` (steps taken so far).
+            (``D_pA, D_pB, D_AB``) at assessment, ``positions`` (copy, after the step),
+            ``step`` (steps taken so far) and ``executed_action``, the move the chaser made
+            (:func:`executed_move`: its action with the radial noise, before wrapping).
 
         Raises
         ------
@@ -847,15 +919,21 @@ class ChaseEnv:
         ValueError, TypeError
             For invalid actions, see :func:`validate_actions`.
         """
-        if self._positions is None:
-            raise RuntimeError("ChaseEnv.step() called before reset(); call reset() first")
-        if self._done:
-            why = ("the prey was captured" if self._captured
-                   else f"it was truncated at max_steps = {self.config.max_steps}")
-            raise RuntimeError(f"ChaseEnv.step() called after the episode ended ({why}, "
-                               f"step {self._steps}); call reset() to start a new episode")
+        self._check_running("step")
         action_array = validate_actions(actions, self.config)
-        z, u = draw_step_randomness(self.np_random, self.config)
+        if self.config.decision_order == "a_then_b":
+            if self._pending is None:
+                raise RuntimeError("ChaseEnv.step(): with decision_order='a_then_b' B decides "
+                                   "after seeing A's move; call observe_after_a(action_A) "
+                                   "first, then step() with both actions")
+            action_a, z, u = self._pending
+            if not np.array_equal(action_array[0], action_a):
+                raise ValueError(f"ChaseEnv.step(): actions['{AGENTS[0]}'] = "
+                                 f"{action_array[0].tolist()} is not the action "
+                                 f"{action_a.tolist()} given to observe_after_a() this step")
+            self._pending = None
+        else:
+            z, u = draw_step_randomness(self.np_random, self.config)
         out = step_positions(self._positions[None], action_array[None], z[None], u[None],
                              self.config)
         self._positions = out.positions[0].copy()
@@ -871,7 +949,48 @@ class ChaseEnv:
                 {agent: value for agent in AGENTS},
                 {agent: captured for agent in AGENTS},
                 {agent: truncated for agent in AGENTS},
-                {agent: dict(info, positions=self._positions.copy()) for agent in AGENTS})
+                {agent: dict(info, positions=self._positions.copy(),
+                             executed_action=out.executed[0, k].copy())
+                 for k, agent in enumerate(AGENTS)})
+
+    def observe_after_a(self, action_a: Any) -> np.ndarray:
+        """First half of a step when B sees A's move (``decision_order='a_then_b'``).
+
+        Draws the step's randomness (:func:`draw_step_randomness`), moves A by ``action_a``
+        with its noise and returns B's observation (4,) of the positions after A's move (the
+        prey and B where they were).  The following :meth:`step` must pass the same action for
+        A; it uses these draws and moves A identically.
+
+        Raises
+        ------
+        RuntimeError
+            Under ``decision_order='simultaneous'``, before :meth:`reset`, after the episode has
+            ended, or when called twice in one step.
+        ValueError, TypeError
+            For an invalid action (see :func:`checked_action`).
+        """
+        self._check_running("observe_after_a")
+        if self.config.decision_order != "a_then_b":
+            raise RuntimeError(f"ChaseEnv.observe_after_a(): decision_order is "
+                               f"{self.config.decision_order!r}, so both chasers decide from the "
+                               f"same observation; it applies only to 'a_then_b'")
+        if self._pending is not None:
+            raise RuntimeError("ChaseEnv.observe_after_a() called twice in one step; call "
+                               "step() with both actions first")
+        action = validate_actions({AGENTS[0]: action_a, AGENTS[1]: (0.0, 0.0)}, self.config)[0]
+        z, u = draw_step_randomness(self.np_random, self.config)
+        self._pending = (action, z, u)
+        seen = after_a_move(self._positions[None], action[None], z[None, 0], self.config)
+        return observations(seen, self.config.world_size)[0, CHASER_B - 1].copy()
+
+    def _check_running(self, method: str) -> None:
+        if self._positions is None:
+            raise RuntimeError(f"ChaseEnv.{method}() called before reset(); call reset() first")
+        if self._done:
+            why = ("the prey was captured" if self._captured
+                   else f"it was truncated at max_steps = {self.config.max_steps}")
+            raise RuntimeError(f"ChaseEnv.{method}() called after the episode ended ({why}, "
+                               f"step {self._steps}); call reset() to start a new episode")
 
     def render(self) -> str | None:
         """Text description of the positions when ``render_mode == "ansi"``, else None."""

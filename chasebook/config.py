@@ -82,6 +82,17 @@ class ChaseConfig:
     bootstrap_truncated: bool = True
     """a truncated (capped) step still bootstraps from max Q(s', a'): the cap is a time limit,
     not a terminal state of the task (open choice 10)"""
+    decision_order: str = "simultaneous"
+    """Open choice 6, what B has seen when it decides.  'simultaneous': both chasers choose from
+    the same observation, then A moves, then B.  'a_then_b': A chooses and moves; B chooses
+    from the positions after A's move (before its own and the prey's).  §3.1 has the agents
+    move in turn (prey, A, B) but does not say whether B's choice sees A's move; the default
+    reads the chasers as deciding together.  Under 'a_then_b', B's state is what it saw, so
+    its transition ends where it next decides (after A's next move) and its update waits one
+    step; at a truncation that decision never comes and B bootstraps from the positions after
+    the prey's move.  The batched engine's compiled loop runs 'simultaneous' only
+    ('a_then_b' runs its NumPy loop: the same numbers, slower); the parallel PettingZoo and
+    the single-agent Gymnasium environments take both actions at once and refuse 'a_then_b'"""
 
     # ---------------------------------------------------------------- Q-learning (§2.2, §2.4)
     eta: float = 0.1
@@ -93,6 +104,12 @@ class ChaseConfig:
     """annealing decay, eta_t = gamma * eta_{t-1} per episode (paper §2.4, §3.4: 0.996)"""
     anneal: bool = True
     """anneal eta_t; False keeps eta_t = eta (the ablation of Figs. 3-4)"""
+    update_action: str = "chosen"
+    """Open choice 14, the action Q is trained at.  'chosen': the action a the search picked, so
+    the radial noise belongs to the world's transition.  'executed': the move the chaser
+    actually made, of length clip(|a| + noise, 0, max_move) in the direction of a
+    (``chasebook.chase.executed_move``).  §2.2 writes Q(s, a) for 'the action taken', which
+    allows both; the default keeps Q a function of what the chaser can choose"""
 
     # ---------------------------------------------------------------- the NGnet (§2.3)
     n_units: int = 50
@@ -362,6 +379,7 @@ FIELD_RULES: dict[str, Rule] = {
     "max_steps": Rule("integer", 1, 10 ** 6,
                       reason="an episode of more than a million steps would run for hours"),
     "bootstrap_truncated": _FLAG,
+    "decision_order": Rule("choice", choices=("simultaneous", "a_then_b")),
     "eta": Rule("real", 0.0, 1.0, low_open=True,
                 reason="eq. 1 with eta_t in both places is a convex step towards the target"),
     "beta": Rule("real", 0.0, 1.0, high_open=True,
@@ -369,6 +387,7 @@ FIELD_RULES: dict[str, Rule] = {
     "gamma": Rule("real", 0.0, 1.0, low_open=True,
                   reason="the annealing factor of eta_t per episode"),
     "anneal": _FLAG,
+    "update_action": Rule("choice", choices=("chosen", "executed")),
     "n_units": Rule("integer", 1, 10 ** 4,
                     reason="memory and time grow with the number of units; 10000 is 200 times "
                            "the paper's 50"),

@@ -20,7 +20,9 @@ There are two step loops, chosen by :func:`chasebook.backends.step_backend`:
   :func:`chasebook.chase.draw_step_randomness`, drawn into buffers), four NumPy calls for the
   world step's cos, sin and exp (see :mod:`chasebook._numba_world`), and five kernel calls.
 * ``"numpy"`` (:func:`_run_numpy`): the reference functions on gathered stacks, stepping the
-  world through :func:`chasebook.rollout.advance` as evaluation does.
+  world through :func:`chasebook.rollout.advance`.  When B sees A's move
+  (``decision_order='a_then_b'``, which the compiled loop does not implement) this loop runs
+  the two-stage step of :func:`chasebook.training.train`.
 
 :func:`train_batch` also spreads independent chunks of trials over worker processes; the
 results do not depend on the number of workers.
@@ -35,16 +37,16 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from chasebook.backends import step_backend
-from chasebook.chase import initial_positions, observations, step_positions
+from chasebook.chase import after_a_move, initial_positions, observations, step_positions
 from chasebook.checks import progress_bar
 from chasebook.config import (ChaseConfig, check_config, check_count, check_seeds,
                               check_training_budget)
 from chasebook.mesh import Mesh
 from chasebook.qlearning import greedy_actions, init_q_networks, q_learning_step
-from chasebook.rollout import advance
+from chasebook.rollout import advance, draw_steps
 from chasebook.training import TrainResult, snapshot_schedule, trial_generators
 
-__all__ = ["train_batch", "train_many"]
+__all__ = ["train_batch", "train_many", "compiled_loop_supports"]
 
 MAX_WORKERS = 1024
 """Most worker processes a training call accepts."""
@@ -197,11 +199,18 @@ def _train_chunk(config: ChaseConfig, seeds: list[int], n_episodes: int,
     rec = _Records(config, b_total, n_episodes, centres, alphas, weights)
     positions = np.stack([initial_positions(r, config) for r in env_rngs])   # (B, 3, 2)
     bar = progress_bar(b_total * n_episodes, progress, f"train {b_total} trials")
-    run = _run_compiled if step_backend() == "numba" else _run_numpy
+    run = _run_compiled if step_backend() == "numba" and compiled_loop_supports(config) \
+        else _run_numpy
     run(config, rec, env_rngs, centres, alphas, weights, positions, bar)
     if bar is not None:
         bar.close()
     return rec.results(seeds, time.perf_counter() - start)
+
+
+def compiled_loop_supports(config: ChaseConfig) -> bool:
+    """Whether the compiled step loop runs ``config``: it implements the simultaneous decision
+    order only; ``decision_order='a_then_b'`` runs the NumPy loop (the same results, slower)."""
+    return config.decision_order == "simultaneous"
 
 
 def _run_numpy(config, rec, env_rngs, centres, alphas, weights, positions, bar):
@@ -211,7 +220,7 @@ def _run_numpy(config, rec, env_rngs, centres, alphas, weights, positions, bar):
     mesh = Mesh.from_config(config)
     scale = config.input_scale
     m = config.n_units
-    n_episodes = rec.n_episodes
+    executed = config.update_action == "executed"
     t = np.zeros(b_total, dtype=int)
     td_sum = np.zeros(b_total)
     ret = np.zeros(b_total)
@@ -219,8 +228,19 @@ def _run_numpy(config, rec, env_rngs, centres, alphas, weights, positions, bar):
     eta_now = np.array([config.learning_rate(0)] * b_total)
     active = np.ones(b_total, dtype=bool)
     idx = np.arange(b_total)
+    if config.decision_order == "a_then_b":
+        step = _sequential_step(config, mesh, env_rngs, centres, alphas, weights, positions,
+                                td_sum, hits, eta_now)
     while idx.size:
         b = idx.size
+        if config.decision_order == "a_then_b":
+            terminated, truncated, reward, next_positions = step(idx, t)
+            t[idx] += 1
+            ret[idx] += reward
+            positions[idx] = next_positions
+            idx = _end_episodes(config, rec, idx, t, terminated, truncated, eta_now, ret, td_sum,
+                                hits, centres, alphas, weights, positions, env_rngs, active, bar)
+            continue
         pos = positions[idx]
         net_c = centres[idx].reshape(2 * b, m, -1)      # the 2b networks, gathered
         net_a = alphas[idx].reshape(2 * b, m)
@@ -233,7 +253,8 @@ def _run_numpy(config, rec, env_rngs, centres, alphas, weights, positions, bar):
         truncated = (t[idx] >= config.max_steps) & ~terminated
         next_obs = observations(out.positions, config.world_size).reshape(2 * b, -1)
         final = terminated if config.bootstrap_truncated else terminated | truncated
-        upd = q_learning_step(obs, acts, np.repeat(out.reward, 2), next_obs,
+        trained = out.executed.reshape(2 * b, 2) if executed else acts
+        upd = q_learning_step(obs, trained, np.repeat(out.reward, 2), next_obs,
                               np.repeat(final, 2), np.repeat(eta_now[idx], 2), net_c, net_a,
                               net_w, config, mesh)
         centres[idx] = net_c.reshape(b, 2, m, -1)       # scattered back
@@ -246,22 +267,95 @@ def _run_numpy(config, rec, env_rngs, centres, alphas, weights, positions, bar):
         hits[idx] += floored[:, 0] + floored[:, 1]
         ret[idx] += out.reward
         positions[idx] = out.positions
+        idx = _end_episodes(config, rec, idx, t, terminated, truncated, eta_now, ret, td_sum,
+                            hits, centres, alphas, weights, positions, env_rngs, active, bar)
 
+
+def _end_episodes(config, rec, idx, t, terminated, truncated, eta_now, ret, td_sum, hits,
+                  centres, alphas, weights, positions, env_rngs, active, bar):
+    """Record the episodes of the trials ``idx`` that ended this step, start their next ones,
+    and return the trials still running."""
+    ended = terminated | truncated
+    for k in np.flatnonzero(ended):
+        i = idx[k]
+        e = rec.end_episode(i, t[i], terminated[k], eta_now[i], ret[i], td_sum[i], hits[i],
+                            centres[i], alphas[i], weights[i])
+        t[i], td_sum[i], ret[i], hits[i] = 0, 0.0, 0.0, 0
+        if e == rec.n_episodes:
+            active[i] = False
+        else:
+            eta_now[i] = config.learning_rate(e)
+            positions[i] = initial_positions(env_rngs[i], config)
+    if not ended.any():
+        return idx
+    if bar is not None:
+        bar.update(int(ended.sum()))
+    return np.flatnonzero(active)
+
+
+def _sequential_step(config, mesh, env_rngs, centres, alphas, weights, positions, td_sum, hits,
+                     eta_now):
+    """The step of the NumPy loop when B sees A's move (``decision_order='a_then_b'``), as
+    :func:`chasebook.training.train` runs it: A decides and its move is drawn; B's waiting
+    update ends at the positions after A's move, from which B then decides; the world steps;
+    A is updated, and B too if the episode ended (else its transition waits).  Returns
+    ``step(idx, t) -> (terminated, truncated, reward, positions)``; ``t`` counts the steps
+    taken before this one."""
+    scale = config.input_scale
+    executed = config.update_action == "executed"
+    b_total = len(env_rngs)
+    waiting = np.zeros(b_total, dtype=bool)
+    wait_state = np.zeros((b_total, 4))
+    wait_action = np.zeros((b_total, 2))
+    wait_reward = np.zeros(b_total)
+
+    def learn(rows, agent, state, action, reward, next_state, final):
+        net = (np.ascontiguousarray(centres[rows, agent]),
+               np.ascontiguousarray(alphas[rows, agent]),
+               np.ascontiguousarray(weights[rows, agent]))
+        upd = q_learning_step(state, action, reward, next_state, final, eta_now[rows], *net,
+                              config, mesh)
+        centres[rows, agent], alphas[rows, agent], weights[rows, agent] = net
+        td_sum[rows] += np.abs(upd.target - upd.q)
+        hits[rows] += upd.floored
+
+    def greedy(rows, agent, state):
+        return greedy_actions(state, centres[rows, agent], alphas[rows, agent],
+                              weights[rows, agent], mesh, scale).actions
+
+    def step(idx, t):
+        pos = positions[idx]
+        obs = observations(pos, config.world_size)                        # (b, 2, 4)
+        state_a = np.ascontiguousarray(obs[:, 0])
+        act_a = greedy(idx, 0, state_a)
+        z, u = draw_steps(env_rngs, idx, config)
+        seen = observations(after_a_move(pos, act_a, z[:, 0], config), config.world_size)
+        state_b = np.ascontiguousarray(seen[:, 1])
+        due = waiting[idx]
+        if due.any():
+            rows = idx[due]
+            learn(rows, 1, wait_state[rows], wait_action[rows], wait_reward[rows],
+                  state_b[due], np.zeros(rows.size, dtype=bool))
+        act_b = greedy(idx, 1, state_b)
+        out = step_positions(pos, np.stack([act_a, act_b], axis=1), z, u, config)
+        terminated = out.captured
+        truncated = (t[idx] + 1 >= config.max_steps) & ~terminated
+        final = terminated if config.bootstrap_truncated else terminated | truncated
+        trained = out.executed if executed else np.stack([act_a, act_b], axis=1)
+        next_obs = observations(out.positions, config.world_size)
+        learn(idx, 0, state_a, np.ascontiguousarray(trained[:, 0]), out.reward,
+              np.ascontiguousarray(next_obs[:, 0]), final)
         ended = terminated | truncated
-        for k in np.flatnonzero(ended):
-            i = idx[k]
-            e = rec.end_episode(i, t[i], terminated[k], eta_now[i], ret[i], td_sum[i], hits[i],
-                                centres[i], alphas[i], weights[i])
-            t[i], td_sum[i], ret[i], hits[i] = 0, 0.0, 0.0, 0
-            if e == n_episodes:
-                active[i] = False
-            else:
-                eta_now[i] = config.learning_rate(e)
-                positions[i] = initial_positions(env_rngs[i], config)
         if ended.any():
-            if bar is not None:
-                bar.update(int(ended.sum()))
-            idx = np.flatnonzero(active)
+            learn(idx[ended], 1, state_b[ended], np.ascontiguousarray(trained[ended, 1]),
+                  out.reward[ended], np.ascontiguousarray(next_obs[ended, 1]), final[ended])
+        waiting[idx] = ~ended
+        wait_state[idx] = state_b
+        wait_action[idx] = trained[:, 1]
+        wait_reward[idx] = out.reward
+        return terminated, truncated, out.reward, out.positions
+
+    return step
 
 
 class _Compact:
@@ -297,6 +391,7 @@ class _Compact:
         self.info2 = np.empty((2, 2 * b))
         self.next_value = self.info2[0]
         self.moved = np.empty((b, 3, 2))
+        self.executed = np.empty((2 * b, 2))             # the moves made (update_action)
         self.geo = np.empty((b, 11))                     # _numba_world.GEOMETRY_SIZE
         self.total = np.empty(b)
         self.exp_total = np.empty(b)
@@ -343,6 +438,7 @@ def _run_compiled(config, rec, env_rngs, centres, alphas, weights, positions, ba
     prm = nworld.params(config)
     update_prm = nupdate.params(config)
     scale = config.input_scale
+    executed = config.update_action == "executed"
     n_episodes = rec.n_episodes
     state = (observations(positions, config.world_size) * scale).reshape(2 * b_total, -1)
     st = _Compact(config, np.arange(b_total), positions, centres, alphas, weights,
@@ -355,13 +451,14 @@ def _run_compiled(config, rec, env_rngs, centres, alphas, weights, positions, ba
             uniform(out=u_row)
         nworld.prey_angles_into(st.u_angle, st.angle, st.cos, st.sin)
         search_into(st.state, st.centres, st.alphas, st.weights2, kmesh, st.path, st.info)
-        nworld.world_move(st.pos, st.actions, st.z, prm, st.moved, st.geo, st.total)
+        nworld.world_move(st.pos, st.actions, st.z, prm, st.moved, st.geo, st.total,
+                          st.executed)
         np.exp(st.total, out=st.exp_total)
         n_ended = nworld.engine_finish(st.moved, st.geo, st.exp_total, st.u, st.cos, st.sin,
                                       prm, st.pos, st.t, st.ret, st.reward, st.final,
                                       st.status, st.next_state)
         search_into(st.next_state, st.centres, st.alphas, st.weights2, kmesh, st.path2, st.info2)
-        nupdate.engine_update(st.state, st.actions, st.reward, st.next_value, st.final, st.eta,
+        nupdate.engine_update(st.state, st.executed if executed else st.actions, st.reward, st.next_value, st.final, st.eta,
                               st.centres, st.alphas, st.weights, update_prm, st.td, st.hits)
         st.state, st.next_state = st.next_state, st.state
         if not n_ended:

@@ -4,7 +4,7 @@ All policies are run on the same evaluation episodes: episode ``k`` of evaluatio
 draws its world from ``SeedSequence([s, 1, k])`` (training uses ``[seed, 0]``), so every policy
 starts from the same positions and meets the same prey moves as long as their trajectories
 agree, and no evaluation episode replays a training one.  Episodes run in parallel as one
-batch; each keeps its own generator (:func:`chasebook.rollout.advance`).  With the numba backend
+batch; each keeps its own generator (:func:`chasebook.rollout.draw_steps`).  With the numba backend
 the world step is the compiled twin of :func:`chasebook.chase.step_positions`, bitwise the
 reference's (tested).
 """
@@ -16,12 +16,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from chasebook.baselines import heuristic_policy, random_policy
-from chasebook.chase import initial_positions, observations
+from chasebook.chase import after_a_move, initial_positions, observations
 from chasebook.checks import check_seed
 from chasebook.config import ChaseConfig, check_config, check_count
 from chasebook.mesh import Mesh
 from chasebook.qlearning import QAgent, greedy_actions
-from chasebook.rollout import advance, world_step
+from chasebook.rollout import draw_steps, world_step
 
 __all__ = ["EvalResult", "evaluate", "evaluate_policy", "episode_generators",
            "run_episodes"]
@@ -73,8 +73,10 @@ def run_episodes(config: ChaseConfig, act, rngs, *, record: bool = False):
     """Run one episode per generator in ``rngs`` in parallel with the policy ``act``.
 
     ``act(obs, idx)`` receives the observations (b, 2, 4) of the running episodes ``idx`` and
-    returns their actions (b, 2, 2).  Returns ``(steps, captured)`` and, if ``record``, the list
-    of position arrays (steps + 1, 3, 2) of every episode.
+    returns their actions (b, 2, 2).  When B sees A's move (``decision_order='a_then_b'``), A's
+    action is taken from that call and B's from a second call on the observations after A's
+    move.  Returns ``(steps, captured)`` and, if ``record``, the list of position arrays
+    (steps + 1, 3, 2) of every episode.
     """
     n = len(rngs)
     step = world_step()
@@ -84,16 +86,14 @@ def run_episodes(config: ChaseConfig, act, rngs, *, record: bool = False):
     tracks = [[positions[i].copy()] for i in range(n)] if record else None
     idx = np.arange(n)
     while idx.size:
-        b = idx.size
-        obs = observations(positions[idx], config.world_size)
-        actions = np.asarray(act(obs, idx), dtype=float)
-        if actions.shape != (b, 2, 2):
-            raise ValueError(f"policy returned actions of shape {actions.shape}, "
-                             f"expected {(b, 2, 2)}")
-        norms = np.sqrt(np.sum(actions ** 2, axis=-1))
-        if not np.all(np.isfinite(actions)) or np.any(norms > config.max_move + 1e-9):
-            raise ValueError("policy returned a non-finite action or one with |a| > max_move")
-        out = advance(config, positions[idx], actions, rngs, idx, step)
+        pos = positions[idx]
+        actions = _policy_actions(act, observations(pos, config.world_size), idx, config)
+        z, u = draw_steps(rngs, idx, config)
+        if config.decision_order == "a_then_b":
+            seen = observations(after_a_move(pos, actions[:, 0], z[:, 0], config),
+                                config.world_size)
+            actions[:, 1] = _policy_actions(act, seen, idx, config)[:, 1]
+        out = step(pos, actions, z, u, config)
         positions[idx] = out.positions
         steps[idx] += 1
         captured[idx] = out.captured
@@ -105,6 +105,19 @@ def run_episodes(config: ChaseConfig, act, rngs, *, record: bool = False):
     if record:
         return steps, captured, [np.array(tr) for tr in tracks]
     return steps, captured
+
+
+def _policy_actions(act, obs, idx, config: ChaseConfig) -> np.ndarray:
+    """``act(obs, idx)`` as a float array (b, 2, 2), checked."""
+    b = idx.size
+    actions = np.array(act(obs, idx), dtype=float)
+    if actions.shape != (b, 2, 2):
+        raise ValueError(f"policy returned actions of shape {actions.shape}, "
+                         f"expected {(b, 2, 2)}")
+    norms = np.sqrt(np.sum(actions ** 2, axis=-1))
+    if not np.all(np.isfinite(actions)) or np.any(norms > config.max_move + 1e-9):
+        raise ValueError("policy returned a non-finite action or one with |a| > max_move")
+    return actions
 
 
 def greedy_policy(agents, config: ChaseConfig | None = None):

@@ -28,7 +28,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
                       "pip install chasebook[pettingzoo]") from exc
 
 from chasebook.baselines import heuristic_policy, random_policy
-from chasebook.chase import AGENTS, ChaseEnv
+from chasebook.chase import AGENTS, ChaseEnv, require_simultaneous
 from chasebook.config import ChaseConfig
 from chasebook.pettingzoo_env import ACTION_SPACES, OUT_OF_DISC, Disc, action_in_disc
 from chasebook.render import EpisodeFrames, HumanWindow, RenderModes
@@ -109,6 +109,7 @@ class ChaseSingleAgentEnv(RenderModes, gymnasium.Env):
         self.chase_env = ChaseEnv(config, seed=seed,
                                   render_mode="ansi" if render_mode == "ansi" else None)
         self.config = self.chase_env.config
+        require_simultaneous(self.config, "ChaseSingleAgentEnv")
         self.learner = learner
         self.render_mode = render_mode
         self.out_of_disc = out_of_disc

@@ -51,7 +51,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
                       "pip install chasebook[pettingzoo]") from exc
 
 from chasebook.chase import (ACTION_TOLERANCE, AGENTS, ChaseEnv, checked_action,
-                             uniform_disc_from_uniforms, vector_norm)
+                             require_simultaneous, uniform_disc_from_uniforms, vector_norm)
 from chasebook.config import ChaseConfig
 from chasebook.render import EpisodeFrames, RenderModes
 
@@ -296,6 +296,7 @@ class ChaseParallelEnv(RenderModes, ParallelEnv):
         self.chase_env = ChaseEnv(config, seed=seed,
                                   render_mode="ansi" if render_mode == "ansi" else None)
         self.config = self.chase_env.config
+        require_simultaneous(self.config, "ChaseParallelEnv")
         self.render_mode = render_mode
         self.out_of_disc = out_of_disc
         self.possible_agents = list(AGENT_NAMES)

@@ -5,7 +5,8 @@ draws its step's randomness from it in the order of
 :func:`chasebook.chase.draw_step_randomness`; the world of all of them then moves in one call of
 the world step -- the NumPy reference :func:`chasebook.chase.step_positions` or its bitwise
 compiled twin, as :func:`chasebook.backends.step_backend` says.  The NumPy loop of the batched
-engine and :func:`chasebook.evaluation.run_episodes` both step through :func:`advance`.
+engine steps through :func:`advance`; it and :func:`chasebook.evaluation.run_episodes` (which
+needs the draws before B decides when B sees A's move) draw through :func:`draw_steps`.
 """
 
 from __future__ import annotations

@@ -146,27 +146,48 @@ def train(config: ChaseConfig, seed: int, *, n_episodes: int | None = None,
     snaps = []
 
     bar = progress_bar(n_episodes, progress, f"train seed {seed}")
+    sees_a = config.decision_order == "a_then_b"
+    executed = config.update_action == "executed"
     for episode in range(n_episodes):
         if episode in schedule:
             snaps.append([agent.net.copy() for agent in agents])
         eta = config.learning_rate(episode)
         obs, _ = env.reset()
         td_sum, n_updates = 0.0, 0
+        waiting = None      # B's last (state, action, reward), under decision_order 'a_then_b'
+
+        def learn(agent, state, action, reward, next_state, final):
+            nonlocal td_sum, n_updates
+            out = agent.update(state, action, reward, next_state, final, eta)
+            td_sum += abs(out.target - out.q)
+            floor_hits[episode] += out.floored
+            n_updates += 1
+
         while True:
-            actions = {name: agent.greedy(obs[name])[0] for name, agent in zip(AGENTS, agents)}
-            next_obs, rewards, terms, truncs, _ = env.step(actions)
+            seen = {AGENTS[0]: obs[AGENTS[0]], AGENTS[1]: obs[AGENTS[1]]}
+            actions = {AGENTS[0]: agents[0].greedy(obs[AGENTS[0]])[0]}
+            if sees_a:
+                # B decides from the positions after A's move; that is where its last
+                # transition ends, so its waiting update is made first (open choice 6)
+                seen[AGENTS[1]] = env.observe_after_a(actions[AGENTS[0]])
+                if waiting is not None:
+                    learn(agents[1], *waiting, seen[AGENTS[1]], False)
+            actions[AGENTS[1]] = agents[1].greedy(seen[AGENTS[1]])[0]
+            next_obs, rewards, terms, truncs, infos = env.step(actions)
+            ended = terms[AGENTS[0]] or truncs[AGENTS[0]]
             for name, agent in zip(AGENTS, agents):
+                # the action Q is trained at (open choice 14)
+                action = infos[name]["executed_action"] if executed else actions[name]
                 # a capture is terminal; the step cap only if configured so (open choice 10)
                 final = terms[name] or (truncs[name] and not config.bootstrap_truncated)
-                out = agent.update(obs[name], actions[name], rewards[name], next_obs[name],
-                                   final, eta)
-                td_sum += abs(out.target - out.q)
-                floor_hits[episode] += out.floored
-                n_updates += 1
+                if sees_a and name == AGENTS[1] and not ended:
+                    waiting = (seen[name], action, rewards[name])
+                else:
+                    learn(agent, seen[name], action, rewards[name], next_obs[name], final)
             returns[episode] += rewards[AGENTS[0]]
             steps[episode] += 1
             obs = next_obs
-            if terms[AGENTS[0]] or truncs[AGENTS[0]]:
+            if ended:
                 captured[episode] = bool(terms[AGENTS[0]])
                 break
         etas[episode] = eta

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from chasebook.chase import (AGENTS, CASE_1, CASE_2, CASE_NEITHER, CASE_ONE_IN_ZONE, ChaseEnv,
-                             apply_move, assess, capture_probability, distances,
+                             apply_move, executed_move, assess, capture_probability, distances,
                              draw_step_randomness, initial_positions, minimal_image,
                              move_chasers, observations, prey_step, reward_case,
                              rewards_from_case, split_step_uniforms, step_positions,
@@ -385,8 +385,9 @@ def test_batched_functions_equal_per_element_bitwise(config):
     out = step_positions(positions, actions, z, u, config)
     batched["step"] = np.concatenate([out.positions.reshape(-1, 6),
                                       out.assessed_positions.reshape(-1, 6),
-                                      np.stack([np.asarray(x, dtype=float) for x in out[2:]],
-                                               axis=-1)], axis=-1)
+                                      np.stack([np.asarray(x, dtype=float) for x in out[2:-1]],
+                                               axis=-1),
+                                      out.executed.reshape(-1, 4)], axis=-1)
 
     def single(i, lead):
         """Per element with batch shape () (lead = False) or (1,) (lead = True)."""
@@ -405,8 +406,9 @@ def test_batched_functions_equal_per_element_bitwise(config):
             "move": move_chasers(p, a, zz, config),
             "step": np.concatenate([o.positions.reshape(*p.shape[:-2], 6),
                                     o.assessed_positions.reshape(*p.shape[:-2], 6),
-                                    np.stack([np.asarray(x, dtype=float) for x in o[2:]],
-                                             axis=-1)], axis=-1),
+                                    np.stack([np.asarray(x, dtype=float) for x in o[2:-1]],
+                                             axis=-1),
+                                    o.executed.reshape(*p.shape[:-2], 4)], axis=-1),
         }
         return {k: (v[0] if lead else v) for k, v in values.items()}
 
@@ -511,7 +513,7 @@ def test_reset_and_step_api():
         assert set(d) == set(AGENTS)
     assert rewards["chaser_A"] == rewards["chaser_B"] and isinstance(rewards["chaser_A"], float)
     info = infos["chaser_A"]
-    assert set(info) == info_keys and info["step"] == 1 and env.steps == 1
+    assert set(info) == info_keys | {"executed_action"} and info["step"] == 1 and env.steps == 1
     assert info["positions"].shape == (3, 2)
     assert info["positions"] is not infos["chaser_B"]["positions"]
     np.testing.assert_array_equal(info["positions"], env.state())
@@ -675,3 +677,106 @@ def test_config_and_render_mode_are_checked():
     env.reset()
     assert "prey" in env.render()
     assert ChaseEnv().render() is None
+
+
+# ------------------------------------------------- the move made (open choice 14)
+@settings(max_examples=200, deadline=None)
+@given(arrays(np.float64, (2,), elements=st.floats(-1, 1)), st.floats(-5, 5),
+       st.floats(0, 0.5))
+def test_executed_move_is_the_displacement_of_apply_move(action, z, noise):
+    config = ChaseConfig(action_noise=noise)
+    assume(np.hypot(*action) <= 1.0)
+    move = executed_move(action, z, config)
+    length = float(np.hypot(*move))
+    assert length <= config.max_move + 1e-12
+    start = np.array([3.0, 3.5])          # far from the edges: no wrap for a move <= 1
+    assert np.array_equal(apply_move(start, action, z, config), start + move)
+    if np.any(action != 0) and length > 0:
+        # the direction of the chosen action, the noisy length
+        cos = float((move / length) @ (action / float(np.hypot(*action))))
+        assert cos == pytest.approx(1.0, abs=1e-9)
+        want = min(max(float(np.hypot(*action)) + noise * z, 0.0), 1.0)
+        assert length == pytest.approx(want, abs=1e-12)
+    if not np.any(action):
+        assert np.array_equal(move, [0.0, 0.0])
+
+
+def test_step_reports_the_moves_made():
+    env = ChaseEnv(ChaseConfig(), seed=3)
+    env.reset(options={"positions": [[3.0, 3.0], [1.5, 1.5], [5.0, 5.0]]})
+    actions = {AGENTS[0]: np.array([0.6, 0.0]), AGENTS[1]: np.array([0.0, -0.3])}
+    _, _, _, _, infos = env.step(actions)
+    for name, start in zip(AGENTS, ([1.5, 1.5], [5.0, 5.0])):
+        made = infos[name]["executed_action"]
+        assert np.allclose(start + made, infos[name]["positions"][AGENTS.index(name) + 1])
+        assert not np.array_equal(made, actions[name])          # the noise changed the length
+
+
+# ------------------------------------------------- B sees A's move (open choice 6)
+START = np.array([[3.0, 3.0], [1.5, 1.5], [5.0, 5.0]])
+
+
+def test_b_decides_from_the_positions_after_a_s_move():
+    env = ChaseEnv(ChaseConfig(decision_order="a_then_b"), seed=4)
+    obs, _ = env.reset(options={"positions": START})
+    a = np.array([0.7, 0.2])
+    seen = env.observe_after_a(a)
+    # B's own view of the prey has not changed; its view of A has
+    assert np.array_equal(seen[:2], obs[AGENTS[1]][:2])
+    assert not np.array_equal(seen[2:], obs[AGENTS[1]][2:])
+    _, _, _, _, infos = env.step({AGENTS[0]: a, AGENTS[1]: np.array([0.0, 0.5])})
+    after = infos[AGENTS[0]]["positions"]
+    # A moved exactly where B saw it (A does not move again in the step)
+    assert np.array_equal(seen[2:], minimal_image(after[1] - START[2], 7.0))
+
+
+def test_b_sees_a_keeps_the_stream_contract():
+    """The same draws in the same order: with the same actions, both orders give the same
+    positions, rewards and moves, step after step."""
+    rng = np.random.default_rng(0)
+    together = ChaseEnv(ChaseConfig(), seed=9)
+    in_turn = ChaseEnv(ChaseConfig(decision_order="a_then_b"), seed=9)
+    together.reset()
+    in_turn.reset()
+    for _ in range(20):
+        acts = {name: rng.uniform(-0.7, 0.7, 2) for name in AGENTS}
+        in_turn.observe_after_a(acts[AGENTS[0]])
+        one = together.step(acts)
+        two = in_turn.step(acts)
+        assert one[1] == two[1]
+        assert np.array_equal(one[4][AGENTS[1]]["positions"], two[4][AGENTS[1]]["positions"])
+        if together.done:
+            break
+
+
+def test_b_sees_a_protocol_errors_name_the_call():
+    env = ChaseEnv(ChaseConfig(decision_order="a_then_b"), seed=1)
+    with pytest.raises(RuntimeError, match="before reset"):
+        env.observe_after_a([0.1, 0.0])
+    env.reset()
+    both = {AGENTS[0]: np.array([0.1, 0.0]), AGENTS[1]: np.array([0.0, 0.1])}
+    with pytest.raises(RuntimeError, match="observe_after_a"):
+        env.step(both)
+    with pytest.raises(ValueError, match="max_move"):
+        env.observe_after_a([2.0, 0.0])
+    env.observe_after_a([0.1, 0.0])
+    with pytest.raises(RuntimeError, match="twice"):
+        env.observe_after_a([0.1, 0.0])
+    with pytest.raises(ValueError, match="is not the action"):
+        env.step({AGENTS[0]: np.array([0.2, 0.0]), AGENTS[1]: both[AGENTS[1]]})
+    env.step(both)
+    together = ChaseEnv(ChaseConfig(), seed=1)
+    together.reset()
+    with pytest.raises(RuntimeError, match="simultaneous"):
+        together.observe_after_a([0.1, 0.0])
+
+
+def test_parallel_apis_refuse_b_sees_a():
+    pytest.importorskip("pettingzoo")
+    from chasebook.gym_env import ChaseSingleAgentEnv
+    from chasebook.pettingzoo_env import ChaseParallelEnv
+
+    config = ChaseConfig(decision_order="a_then_b")
+    for make in (ChaseParallelEnv, ChaseSingleAgentEnv):
+        with pytest.raises(ValueError, match="decision_order must be 'simultaneous'"):
+            make(config)

@@ -137,3 +137,28 @@ def test_run_episodes_rejects_invalid_actions():
         run_episodes(CFG, lambda obs, idx: np.full((len(idx), 2, 2), np.nan), rngs)
     with pytest.raises(ValueError, match="shape"):
         run_episodes(CFG, lambda obs, idx: np.zeros((len(idx), 2)), rngs)
+
+
+def test_b_sees_a_in_evaluation_asks_the_policy_again_after_a_s_move():
+    """Under decision_order 'a_then_b' each step calls the policy twice: A's action from the
+    first call, B's from the observations after A's move (its view of the prey unchanged)."""
+    from chasebook.baselines import heuristic_policy
+    from chasebook.evaluation import episode_generators, run_episodes
+
+    config = ChaseConfig(max_steps=15, decision_order="a_then_b")
+    seen = []
+
+    def act(obs, idx):
+        seen.append(obs.copy())
+        return heuristic_policy(obs, config)
+
+    steps, captured, tracks = run_episodes(config, act, episode_generators(0, 3), record=True)
+    assert len(seen) == 2 * int(steps.max())
+    first, second = seen[0], seen[1]
+    assert np.array_equal(first[:, 1, :2], second[:, 1, :2])
+    assert not np.array_equal(first[:, 1, 2:], second[:, 1, 2:])
+    together = run_episodes(config.replace(decision_order="simultaneous"), act,
+                            episode_generators(0, 3), record=True)[2]
+    # the same start, then B's moves differ: it reacted to where A went
+    assert all(np.array_equal(a[0], b[0]) for a, b in zip(tracks, together))
+    assert not all(np.array_equal(a[1], b[1]) for a, b in zip(tracks, together))

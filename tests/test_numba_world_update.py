@@ -330,18 +330,35 @@ def test_step_backend_switches(monkeypatch):
 TINY = ChaseConfig(max_steps=25, n_units=8, snapshot_every=1, world_size=3.0)
 
 
+@pytest.mark.parametrize("choices", [{}, {"update_action": "executed"},
+                                     {"decision_order": "a_then_b", "update_action": "executed"}],
+                         ids=["defaults", "executed-action", "b-sees-a"])
 @pytest.mark.parametrize("env", [{}, {"CHASEBOOK_STEP_BACKEND": "numpy"},
                                  {"CHASEBOOK_SEARCH_BACKEND": "numpy"}],
                          ids=["numba", "numpy-step", "all-numpy"])
-def test_engine_equals_one_trial_path_under_every_backend(env, monkeypatch):
+def test_engine_equals_one_trial_path_under_every_backend(env, choices, monkeypatch):
     for key in ("CHASEBOOK_STEP_BACKEND", "CHASEBOOK_SEARCH_BACKEND"):
         monkeypatch.delenv(key, raising=False)
     for key, value in env.items():
         monkeypatch.setenv(key, value)
+    config = TINY.replace(**choices)
     seeds = [3, 4]
-    batched = train_batch(TINY, seeds, n_episodes=3)
+    batched = train_batch(config, seeds, n_episodes=3)
     for r in batched:
-        assert r.equal(train(TINY, r.seed, n_episodes=3))
+        assert r.equal(train(config, r.seed, n_episodes=3))
+
+
+def test_compiled_loop_runs_the_simultaneous_order_only(monkeypatch):
+    """'a_then_b' is not in the compiled loop: the engine runs its NumPy loop for it."""
+    assert engine.compiled_loop_supports(TINY)
+    assert engine.compiled_loop_supports(TINY.replace(update_action="executed"))
+    assert not engine.compiled_loop_supports(TINY.replace(decision_order="a_then_b"))
+    ran = []
+    monkeypatch.setattr(engine, "_run_compiled", lambda *a: ran.append("compiled"))
+    original = engine._run_numpy
+    monkeypatch.setattr(engine, "_run_numpy", lambda *a: (ran.append("numpy"), original(*a)))
+    train_batch(TINY.replace(decision_order="a_then_b"), [0], n_episodes=1)
+    assert ran == ["numpy"]
 
 
 def test_compiled_loop_compacts_and_matches_one_trial_path(monkeypatch):

@@ -22,7 +22,14 @@ SEEDS = [0, 1, 2]
 EPISODES = 2
 VARIANTS = {"no-anneal": TINY.replace(anneal=False),
             "no-bootstrap-at-cap": TINY.replace(bootstrap_truncated=False),
-            "capturing": CAPTURING}
+            "capturing": CAPTURING,
+            # open choice 14: Q trained at the noisy move made; open choice 6: B sees A's move
+            "executed-action": TINY.replace(update_action="executed"),
+            "b-sees-a": TINY.replace(decision_order="a_then_b"),
+            "b-sees-a-capturing": CAPTURING.replace(decision_order="a_then_b"),
+            "b-sees-a-executed-no-bootstrap": CAPTURING.replace(
+                decision_order="a_then_b", update_action="executed",
+                bootstrap_truncated=False)}
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +78,7 @@ def test_train_batch_equals_train_bitwise(name, variant_results):
         assert b.equal(s), f"seed {s.seed}"
     if name == "no-anneal":
         assert all(np.all(r.eta == config.eta) for r in singles)
-    if name == "capturing":
+    if name in ("capturing", "b-sees-a-capturing"):
         steps = np.array([r.steps for r in singles])
         assert np.any([r.captured for r in singles]), "set-up should produce captures"
         assert len(np.unique(steps)) > 1, "episodes should end at different steps"
@@ -89,6 +96,31 @@ def test_variants_change_the_result(tiny_results, variant_results):
     no_boot = variant_results["no-bootstrap-at-cap"][0]
     assert not no_anneal.equal(dataclasses.replace(tiny_results[0], config=no_anneal.config))
     assert not np.array_equal(no_boot.snapshot_weights, tiny_results[0].snapshot_weights)
+    for name in ("executed-action", "b-sees-a"):
+        other = variant_results[name][0]
+        assert not np.array_equal(other.snapshot_weights, tiny_results[0].snapshot_weights), name
+
+
+def test_executed_action_without_noise_is_the_chosen_action():
+    """With no radial noise the move made is the action chosen (up to rounding of |a| a/|a|),
+    so training at it gives the chosen-action result to rounding."""
+    quiet = TINY.replace(action_noise=0.0)
+    chosen = train(quiet, 0, n_episodes=EPISODES)
+    executed = train(quiet.replace(update_action="executed"), 0, n_episodes=EPISODES)
+    np.testing.assert_array_equal(chosen.steps, executed.steps)
+    np.testing.assert_allclose(executed.snapshot_weights, chosen.snapshot_weights,
+                               rtol=1e-9, atol=1e-12)
+
+
+def test_b_sees_a_updates_each_chaser_once_per_step():
+    """B's update waits for its next decision, but every step still trains both chasers once:
+    the per-episode mean |T - Q| is over 2 x steps updates, and the last one is made at the
+    episode's end (the networks after training differ from those before)."""
+    config = CAPTURING.replace(decision_order="a_then_b")
+    result = train(config, 1, n_episodes=3)
+    assert np.all(np.isfinite(result.mean_abs_td)) and np.all(result.mean_abs_td > 0)
+    assert not np.array_equal(result.snapshot_weights[0, 1], result.snapshot_weights[-1, 1])
+    assert result.captured.any()
 
 
 def test_batch_order_and_subsets_do_not_matter(tiny_results):

@@ -147,6 +147,9 @@ SENSITIVITY: dict[str, tuple[Any, str]] = {
     "reward_one_in_zone": (-0.2, "exactly one chaser in the zone pays like neither (-0.2)"),
     "case1_symmetric": (True, "case 1 also with the roles of A and B swapped"),
     "search_shrink": (0.05, "the printed shrink factor of the mesh search, I_1 = 0.05 I_0"),
+    "update_action": ("executed", "Q trained at the noisy move the chaser made, not at the "
+                                  "action it chose"),
+    "decision_order": ("a_then_b", "B decides after seeing A's move"),
 }
 """The open choices flipped one at a time on the headline configuration: field -> (the
 alternative, what it means).  Each is a table ``sensitivity_<field>`` of ten trials."""

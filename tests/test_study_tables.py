@@ -70,6 +70,16 @@ def test_one_committed_trial_regenerates_byte_for_byte(tmp_path):
     assert np.array_equal(curves.iloc[0, 2:].to_numpy(dtype=float), row)
 
 
+def test_a_trial_of_a_new_open_choice_regenerates_byte_for_byte(tmp_path):
+    """The sensitivity tables follow the same rule: seed 4 of the executed-action flip."""
+    grid = Grid.product(HEADLINE, update_action=["executed"])
+    run_sweep(grid, [REGENERATED["seed"]], store=tmp_path / "store", workers=1)
+    fresh = (tmp_path / "store" / "trials.csv").read_text().splitlines()
+    committed = study.table_path("sensitivity_update_action").read_text().splitlines()
+    assert fresh[0] == committed[0]
+    assert fresh[1] == committed[1 + REGENERATED["seed"]]
+
+
 def test_tables_have_ten_trials_per_cell_and_every_cell(map_table, rho_table):
     for table, etas, gammas in ((map_table, study.MAP_ETAS, study.MAP_GAMMAS),
                                 (rho_table, study.RHO_ROW_ETAS, study.RHO_ROW_GAMMAS)):
@@ -163,3 +173,8 @@ def test_sensitivity_table(map_table):
     assert table.loc["state_scale", "matters"] and table.loc["state_scale", "diff_low"] > 100
     assert table["diff"].abs().idxmax() == "state_scale"
     assert (table.drop(index="state_scale")["diff"].abs() < 10).all()
+    # the two readings of the text (chapter 8): both still capture in every evaluation
+    # episode of every trial, and no trial collapsed
+    for field in ("update_action", "decision_order"):
+        assert table.loc[field, "n"] == 10
+        assert table.loc[field, "capture_rate"] == 1.0 and table.loc[field, "collapses"] == 0

@@ -164,7 +164,7 @@ def train(config: ChaseConfig, seed: int, *, n_episodes: int | None = None,
             n_updates += 1
 
         while True:
-            seen = {AGENTS[0]: obs[AGENTS[0]], AGENTS[1]: obs[AGENTS[1]]}
+            seen = dict(obs)        # what each chaser decides from
             actions = {AGENTS[0]: agents[0].greedy(obs[AGENTS[0]])[0]}
             if sees_a:
                 # B decides from the positions after A's move; that is where its last

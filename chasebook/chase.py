@@ -52,7 +52,8 @@ __all__ = [
     "uniform_disc_from_uniforms", "executed_move", "apply_move", "move_chasers", "after_a_move",
     "reward_case", "capture_probability", "rewards_from_case", "assess",
     "prey_step", "split_step_uniforms", "initial_positions", "draw_step_randomness",
-    "step_positions", "validate_actions", "real_array", "require_simultaneous", "ChaseEnv",
+    "step_positions", "validate_actions", "legal_action", "real_array", "require_simultaneous",
+    "ChaseEnv",
 ]
 
 AGENTS: tuple[str, str] = ("chaser_A", "chaser_B")
@@ -733,15 +734,18 @@ def validate_actions(actions: Any, config: ChaseConfig) -> np.ndarray:
     if extra:
         raise ValueError(f"actions has unknown agent key(s) {extra}; "
                          f"expected exactly the keys {list(AGENTS)}")
-    rows = []
-    for agent in AGENTS:
-        a, length = checked_action(actions[agent], agent)
-        if length > config.max_move + ACTION_TOLERANCE:
-            raise ValueError(f"action for {agent} has length |a| = {math.hypot(*a):.12g} > "
-                             f"max_move = {config.max_move:g} (§3.1: |a| <= 1); actions are "
-                             f"not clipped")
-        rows.append(a)
-    return np.stack(rows)
+    return np.stack([legal_action(actions[agent], agent, config) for agent in AGENTS])
+
+
+def legal_action(action: Any, agent: str, config: ChaseConfig) -> np.ndarray:
+    """One chaser's move checked by :func:`checked_action` and against ``max_move``, as a
+    float64 array ``(2,)``; ``ValueError`` naming the agent otherwise (never clipped)."""
+    a, length = checked_action(action, agent)
+    if length > config.max_move + ACTION_TOLERANCE:
+        raise ValueError(f"action for {agent} has length |a| = {math.hypot(*a):.12g} > "
+                         f"max_move = {config.max_move:g} (§3.1: |a| <= 1); actions are "
+                         f"not clipped")
+    return a
 
 
 def require_simultaneous(config: ChaseConfig, api: str) -> None:
@@ -967,7 +971,7 @@ class ChaseEnv:
             Under ``decision_order='simultaneous'``, before :meth:`reset`, after the episode has
             ended, or when called twice in one step.
         ValueError, TypeError
-            For an invalid action (see :func:`checked_action`).
+            For an invalid action (see :func:`legal_action`).
         """
         self._check_running("observe_after_a")
         if self.config.decision_order != "a_then_b":
@@ -977,7 +981,7 @@ class ChaseEnv:
         if self._pending is not None:
             raise RuntimeError("ChaseEnv.observe_after_a() called twice in one step; call "
                                "step() with both actions first")
-        action = validate_actions({AGENTS[0]: action_a, AGENTS[1]: (0.0, 0.0)}, self.config)[0]
+        action = legal_action(action_a, AGENTS[0], self.config)
         z, u = draw_step_randomness(self.np_random, self.config)
         self._pending = (action, z, u)
         seen = after_a_move(self._positions[None], action[None], z[None, 0], self.config)

@@ -228,12 +228,13 @@ def _run_numpy(config, rec, env_rngs, centres, alphas, weights, positions, bar):
     eta_now = np.array([config.learning_rate(0)] * b_total)
     active = np.ones(b_total, dtype=bool)
     idx = np.arange(b_total)
-    if config.decision_order == "a_then_b":
+    sequential = config.decision_order == "a_then_b"
+    if sequential:
         step = _sequential_step(config, mesh, env_rngs, centres, alphas, weights, positions,
                                 td_sum, hits, eta_now)
     while idx.size:
         b = idx.size
-        if config.decision_order == "a_then_b":
+        if sequential:
             terminated, truncated, reward, next_positions = step(idx, t)
             t[idx] += 1
             ret[idx] += reward

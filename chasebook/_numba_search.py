@@ -34,17 +34,20 @@ falls below 1e-300 it is set to zero together with the rest of its walk (they ar
 still; this keeps subnormal numbers out of the sums and changes no sum that the 1e-250 test
 does not send to the log domain anyway).  That leaves six exponentials per unit and level, all
 of non-positive arguments (the peak value, ``q2`` and the first ratio in each direction along
-each axis), against ``2 n = 18``; they are evaluated together by a vectorised exp (Cody-Waite
-reduction, degree-13 polynomial, at most 1 ulp from libm's), the factor walks in scalar code
-and the contraction with vectorised dot products.
+each axis), against ``2 n = 18``; they are evaluated together by the vectorised exp of
+:mod:`chasebook._numba_math` (bitwise :func:`chasebook.detmath.exp`), the factor walks in scalar
+code and the contraction with dot products summed in eight fixed lanes.
 
 The recurrence's factors are within about 12 ulp of the exact Gaussian where the exponent is
 small, and within 1.5e-13 relative for factors as small as e^-700, where a directly evaluated
 float64 exp is itself only good to ~|exponent| eps (up to 2.6e-13).
 
-Everything is float64.  ``fastmath`` is used only for the dot products (``reassoc`` so that LLVM
-vectorises them) and inside the exp (``contract``); globally it buys nothing measurable and
-breaks the agreement (candidates computed with FMA, -inf/NaN semantics).
+Same bits on every machine
+--------------------------
+Everything is float64 and no ``fastmath`` flag is set: every sum runs in the order the code
+writes (the dot products in eight lanes whatever the vector width of the CPU), no multiply-add
+is fused, and exp and log are the package's own (:mod:`chasebook._numba_math`), not the C
+library's.  So the search returns the same bits on every CPU.
 
 Compilation is cached (``cache=True``, in ``chasebook/__pycache__``): a fresh process pays
 about 0.5 s on the first call once the cache exists; the first compilation costs about 6 s of
@@ -53,113 +56,24 @@ CPU.
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
 
 from numba import njit
 
+from chasebook._numba_math import dot2_lanes, exp, log, pairwise_sum, vexp
+from chasebook.detmath import LOG_2PI
 from chasebook.mesh import UNDERFLOW, Mesh, StackSearch
-from chasebook.ngnet import LOG_2PI
 
-__all__ = ["KernelMesh", "kernel_mesh", "search_into", "ngnet_mesh_search_numba", "pairwise_sum"]
+__all__ = ["KernelMesh", "kernel_mesh", "search_into", "ngnet_mesh_search_numba", "MATH_DIGEST"]
+
+MATH_DIGEST = "62619fa9c44e00108ff40ffd97ea386ef6aae1e5456abdeeb117b7215df15e4f"
+"""``source_digest("detmath", "_numba_math")`` this module was compiled against (see
+:mod:`chasebook._numba_math`: numba's cache does not track other modules)"""
 
 _TRUNC = 1e-300
 """Walks along an axis stop once the factor is below this (the remaining factors are zero)."""
-
-# constants of the vectorised exp
-_LOG2E = 1.4426950408889634
-_LN2_HI = 6.93147180369123816490e-01     # 0x3fe62e42fee00000: n * _LN2_HI is exact
-_LN2_LO = 1.90821492927058770002e-10
-_MAGIC = 6755399441055744.0               # 1.5 * 2**52: adding it rounds to an integer
-_MAGIC_BITS = int(np.array([_MAGIC]).view(np.int64)[0])
-(_C2, _C3, _C4, _C5, _C6, _C7, _C8, _C9, _C10, _C11, _C12, _C13) = (
-    1.0 / math.factorial(k) for k in range(2, 14))
-
-
-
-# ---------------------------------------------------------------- NumPy's pairwise sum
-# The same two functions stand in chasebook._numba_update: numba's cache does not notice a change
-# in a compiled function of another module, so neither module calls the other's.  A test ties
-# the copies together and to np.sum.
-@njit(cache=True, error_model="numpy")
-def _pairwise_block(a, lo, n):
-    """Sum of a[lo:lo+n], n <= 128, in NumPy's order (eight accumulators)."""
-    if n < 8:
-        res = 0.0
-        for i in range(n):
-            res += a[lo + i]
-        return res
-    r0 = a[lo]
-    r1 = a[lo + 1]
-    r2 = a[lo + 2]
-    r3 = a[lo + 3]
-    r4 = a[lo + 4]
-    r5 = a[lo + 5]
-    r6 = a[lo + 6]
-    r7 = a[lo + 7]
-    i = 8
-    stop = n - n % 8
-    while i < stop:
-        r0 += a[lo + i]
-        r1 += a[lo + i + 1]
-        r2 += a[lo + i + 2]
-        r3 += a[lo + i + 3]
-        r4 += a[lo + i + 4]
-        r5 += a[lo + i + 5]
-        r6 += a[lo + i + 6]
-        r7 += a[lo + i + 7]
-        i += 8
-    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < n:
-        res += a[lo + i]
-        i += 1
-    return res
-
-
-@njit(cache=True, error_model="numpy")
-def pairwise_sum(a, lo, n):
-    """Sum of a[lo:lo+n] in NumPy's pairwise order for any n (bitwise ``np.sum`` of a
-    contiguous float64 row): blocks of at most 128 terms, each longer range split at
-    ``n // 2 - (n // 2) % 8``.  The recursion runs on an explicit stack (numba cannot cache
-    recursive functions)."""
-    if n <= 128:
-        return _pairwise_block(a, lo, n)
-    starts = np.empty(64, dtype=np.int64)
-    counts = np.empty(64, dtype=np.int64)
-    stage = np.empty(64, dtype=np.int64)      # 0: not split, 1: left half pending, 2: right
-    left = np.empty(64)
-    depth = 0
-    starts[0] = lo
-    counts[0] = n
-    stage[0] = 0
-    while True:
-        m = counts[depth]
-        if m > 128:                            # split: the left half first
-            half = m // 2
-            half -= half % 8
-            stage[depth] = 1
-            depth += 1
-            starts[depth] = starts[depth - 1]
-            counts[depth] = half
-            continue
-        value = _pairwise_block(a, starts[depth], m)
-        while True:                            # hand the value to the ranges above
-            if depth == 0:
-                return value
-            depth -= 1
-            if stage[depth] == 1:              # left half done: start the right half
-                left[depth] = value
-                stage[depth] = 2
-                half = counts[depth] // 2
-                half -= half % 8
-                depth += 1
-                starts[depth] = starts[depth - 1] + half
-                counts[depth] = counts[depth - 1] - half
-                break
-            value = left[depth] + value        # both halves done
-
 
 @njit(cache=True, error_model="numpy")
 def _state_exponent(state_x, centres, alphas, c):
@@ -174,54 +88,7 @@ def _state_exponent(state_x, centres, alphas, c):
             diff = state_x[d] - centres[i, d]
             sq[d] = diff * diff
         s = pairwise_sum(sq, 0, ns)
-        c[i] = half_n * (math.log(alphas[i]) - LOG_2PI) - (0.5 * alphas[i]) * s
-
-@njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
-def _dot2(xw, x, y, m):
-    """(sum_i xw_i y_i, sum_i x_i y_i); reassociated so that LLVM vectorises it."""
-    num = 0.0
-    den = 0.0
-    for i in range(m):
-        num += xw[i] * y[i]
-        den += x[i] * y[i]
-    return num, den
-
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _vexp(x, out, tbuf, sbuf, k):
-    """out[:k] = exp(x[:k]) for x <= 0, vectorised; max error 1 ulp; 0 below -708.
-
-    Cody-Waite reduction x = n ln2 + r, |r| <= ln2/2, degree-13 Taylor polynomial for
-    exp(r) (truncation error < 5e-18), and 2^n built from the exponent bits.
-    """
-    tb = tbuf.view(np.int64)
-    for i in range(k):
-        xi = x[i]
-        xi = xi if not (xi < -708.0) else -708.0     # NaN passes through
-        t = xi * _LOG2E + _MAGIC
-        nf = t - _MAGIC
-        r = (xi - nf * _LN2_HI) - nf * _LN2_LO
-        p = _C13
-        p = p * r + _C12
-        p = p * r + _C11
-        p = p * r + _C10
-        p = p * r + _C9
-        p = p * r + _C8
-        p = p * r + _C7
-        p = p * r + _C6
-        p = p * r + _C5
-        p = p * r + _C4
-        p = p * r + _C3
-        p = p * r + _C2
-        p = p * r + 1.0
-        p = p * r + 1.0
-        out[i] = p
-        tbuf[i] = t
-    sb = sbuf.view(np.int64)
-    for i in range(k):
-        sb[i] = (tb[i] - _MAGIC_BITS + 1023) << 52
-    for i in range(k):
-        v = out[i] * sbuf[i]
-        out[i] = v if not (x[i] < -708.0) else 0.0
+        c[i] = half_n * (log(alphas[i]) - LOG_2PI) - (0.5 * alphas[i]) * s
 
 @njit(cache=True, error_model="numpy")
 def _walk_x(out, outw, w, j0, amp, rho, sig, q2, n, m):
@@ -300,7 +167,7 @@ def _direct_level(c, centres, alphas, weights, xs, ys, valid, q, lg):
             num = 0.0
             den = 0.0
             for i in range(m):
-                e = math.exp(lg[i] - top)
+                e = exp(lg[i] - top)
                 num += e * weights[i]
                 den += e
             q[j, k] = num / den
@@ -337,7 +204,8 @@ def _search_range(lo, hi, state_x, centres, alphas, weights, offsets, radii, ins
     args = np.empty(6 * m)     # exponents: peak, q2, up/down ratio x, up/down ratio y
     ex = np.empty(6 * m)
     tbuf = np.empty(6 * m)
-    sbuf = np.empty(6 * m)
+    s1buf = np.empty(6 * m)
+    s2buf = np.empty(6 * m)
     lg = np.empty(m)
     for p in range(lo, hi):
         cen = centres[p]
@@ -399,7 +267,7 @@ def _search_range(lo, hi, state_x, centres, alphas, weights, offsets, radii, ins
                 args[4 * m + i] = u if u < 0.0 else 0.0
                 u = -a_i * h * (h - 2.0 * dy)
                 args[5 * m + i] = u if u < 0.0 else 0.0
-            _vexp(args, ex, tbuf, sbuf, 6 * m)
+            vexp(args, ex, tbuf, s1buf, s2buf, 6 * m)
             _walk_x(xf, xwf, wts, j0, ex[:m], ex[2 * m:3 * m], ex[3 * m:4 * m],
                     ex[m:2 * m], n, m)
             _walk_y(yf, k0, ex[4 * m:5 * m], ex[5 * m:], ex[m:2 * m], n, m)
@@ -407,7 +275,7 @@ def _search_range(lo, hi, state_x, centres, alphas, weights, offsets, radii, ins
             for j in range(n):
                 for k in range(n):
                     if valid[j, k]:
-                        num, den = _dot2(xwf[j], xf[j], yf[k], m)
+                        num, den = dot2_lanes(xwf[j], xf[j], yf[k], m)
                         if den < UNDERFLOW:
                             low = True
                         q[j, k] = num / den
@@ -460,7 +328,7 @@ class KernelMesh(NamedTuple):
     inside: np.ndarray
     """mesh points inside the unit circle, (n, n) bool"""
     max_move_sq: float
-    """max_move ** 2"""
+    """max_move * max_move"""
 
 
 _MESHES: dict = {}
@@ -476,7 +344,7 @@ def kernel_mesh(mesh: Mesh) -> KernelMesh:
         entry = (mesh, KernelMesh(np.ascontiguousarray(mesh.offsets, dtype=np.float64),
                                   np.asarray(mesh.radii, dtype=np.float64),
                                   np.ascontiguousarray(mesh.inside, dtype=np.bool_),
-                                  mesh.max_move ** 2))
+                                  mesh.max_move * mesh.max_move))
         _MESHES[id(mesh)] = entry
     return entry[1]
 

@@ -7,32 +7,35 @@ functions stay the readable reference; these are tested against them.
 
 Within rounding of the reference
 --------------------------------
-The kernel writes the reference's expressions in the reference's order, but evaluates
-``log``/``exp`` with libm (NumPy may use its own SIMD versions) and computes Q(s, a) once where
-the reference computes it twice (``predict``, then again inside ``gradients``); the parameters
-agree with the reference to about 1e-15 relative (tested below 1e-12), the alpha-floor counts
-exactly.  Each network is computed by the same scalar code whatever P is and whichever other
+The kernel writes the reference's expressions in the reference's order, with the same
+``log``/``exp`` (the package's own, :mod:`chasebook.detmath` and its compiled twin), but computes
+Q(s, a) once where the reference computes it twice (``predict``, then again inside
+``gradients``) and blends as ``Q + eta (T - Q)``; the parameters agree with the reference to
+about 1e-15 relative (tested below 1e-12), the alpha-floor counts exactly.  No ``fastmath``
+flag is set and no function of the C library is called, so the result is the same on every
+CPU.  Each network is computed by the same scalar code whatever P is and whichever other
 networks share the call, so :class:`~chasebook.qlearning.QAgent` (P = 1) and the engine
 (P = 2B) get bitwise the same numbers.
 
 Dispatch: :func:`chasebook.backends.step_backend`.  The kernels are compiled once and cached
-(``cache=True``); they call no compiled function of another module, since numba's cache would
-not notice a change there -- hence the copy of the pairwise sum of
-:mod:`chasebook._numba_search` below (a test ties the two together and to ``np.sum``).  One
-constant is taken from :mod:`chasebook.ngnet` (``LOG_2PI``).
+(``cache=True``); the functions they take from :mod:`chasebook._numba_math` are tracked by
+:data:`MATH_DIGEST`, since numba's cache would not notice a change there.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
+from chasebook._numba_math import exp, log, pairwise_sum
 from chasebook.config import ChaseConfig
-from chasebook.ngnet import LOG_2PI
+from chasebook.detmath import LOG_2PI
 
-__all__ = ["params", "q_update", "engine_update", "pairwise_sum"]
+__all__ = ["params", "q_update", "engine_update", "MATH_DIGEST"]
+
+MATH_DIGEST = "62619fa9c44e00108ff40ffd97ea386ef6aae1e5456abdeeb117b7215df15e4f"
+"""``source_digest("detmath", "_numba_math")`` this module was compiled against (see
+:mod:`chasebook._numba_math`: numba's cache does not track other modules)"""
 
 # layout of the float64 parameter vector of :func:`params`
 (_BETA, _RHO, _FLOOR, _LEARN_C, _LEARN_A, _N_PARAMS) = range(6)
@@ -52,88 +55,6 @@ def params(config: ChaseConfig) -> np.ndarray:
 _jit = njit(cache=True, error_model="numpy")
 
 
-# ---------------------------------------------------------------- NumPy's pairwise sum
-# The same two functions stand in chasebook._numba_search: numba's cache does not notice a change
-# in a compiled function of another module, so neither module calls the other's.  A test ties
-# the copies together and to np.sum.
-@_jit
-def _pairwise_block(a, lo, n):
-    """Sum of a[lo:lo+n], n <= 128, in NumPy's order (eight accumulators)."""
-    if n < 8:
-        res = 0.0
-        for i in range(n):
-            res += a[lo + i]
-        return res
-    r0 = a[lo]
-    r1 = a[lo + 1]
-    r2 = a[lo + 2]
-    r3 = a[lo + 3]
-    r4 = a[lo + 4]
-    r5 = a[lo + 5]
-    r6 = a[lo + 6]
-    r7 = a[lo + 7]
-    i = 8
-    stop = n - n % 8
-    while i < stop:
-        r0 += a[lo + i]
-        r1 += a[lo + i + 1]
-        r2 += a[lo + i + 2]
-        r3 += a[lo + i + 3]
-        r4 += a[lo + i + 4]
-        r5 += a[lo + i + 5]
-        r6 += a[lo + i + 6]
-        r7 += a[lo + i + 7]
-        i += 8
-    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < n:
-        res += a[lo + i]
-        i += 1
-    return res
-
-
-@_jit
-def pairwise_sum(a, lo, n):
-    """Sum of a[lo:lo+n] in NumPy's pairwise order for any n (bitwise ``np.sum`` of a
-    contiguous float64 row): blocks of at most 128 terms, each longer range split at
-    ``n // 2 - (n // 2) % 8``.  The recursion runs on an explicit stack (numba cannot cache
-    recursive functions)."""
-    if n <= 128:
-        return _pairwise_block(a, lo, n)
-    starts = np.empty(64, dtype=np.int64)
-    counts = np.empty(64, dtype=np.int64)
-    stage = np.empty(64, dtype=np.int64)      # 0: not split, 1: left half pending, 2: right
-    left = np.empty(64)
-    depth = 0
-    starts[0] = lo
-    counts[0] = n
-    stage[0] = 0
-    while True:
-        m = counts[depth]
-        if m > 128:                            # split: the left half first
-            half = m // 2
-            half -= half % 8
-            stage[depth] = 1
-            depth += 1
-            starts[depth] = starts[depth - 1]
-            counts[depth] = half
-            continue
-        value = _pairwise_block(a, starts[depth], m)
-        while True:                            # hand the value to the ranges above
-            if depth == 0:
-                return value
-            depth -= 1
-            if stage[depth] == 1:              # left half done: start the right half
-                left[depth] = value
-                stage[depth] = 2
-                half = counts[depth] // 2
-                half -= half % 8
-                depth += 1
-                starts[depth] = starts[depth - 1] + half
-                counts[depth] = counts[depth - 1] - half
-                break
-            value = left[depth] + value        # both halves done
-
-
 @_jit
 def _update_net(x, reward, next_value, final, eta, centres, alphas, weights, prm, diff, sq, act,
                 tmp):
@@ -151,12 +72,12 @@ def _update_net(x, reward, next_value, final, eta, centres, alphas, weights, prm
             diff[i, d] = v
             s += v * v
         sq[i] = s
-        lg = half_n * (math.log(alphas[i]) - LOG_2PI) - (0.5 * alphas[i]) * s
+        lg = half_n * (log(alphas[i]) - LOG_2PI) - (0.5 * alphas[i]) * s
         act[i] = lg
         if lg > top or lg != lg:        # np.max: NaN wins
             top = lg
     for i in range(m):
-        act[i] = math.exp(act[i] - top)
+        act[i] = exp(act[i] - top)
     total = pairwise_sum(act, 0, m)
     for i in range(m):
         act[i] = act[i] / total

@@ -6,41 +6,44 @@ observations and the world step of :func:`chasebook.chase.step_positions`.  The 
 the same work in a few compiled calls.  The NumPy functions of :mod:`chasebook.chase` stay the
 readable reference; these are tested against them bitwise.
 
-Bitwise the reference
----------------------
-:func:`step_positions` (and the engine's :func:`world_move` / :func:`engine_finish`) performs
+Bitwise the reference, on every machine
+---------------------------------------
+:func:`step_positions` (and the engine's :func:`engine_move` / :func:`engine_finish`) performs
 the reference's operations in the reference's order: subtractions, products, square roots,
 comparisons and ``np.mod`` (``fmod``, then the sign correction of NumPy's ``npy_divmod``, which
 numba's float ``%`` shares with CPython), all correctly rounded, with no FMA contraction (numba
-does not contract without ``fastmath``).  The three functions that are not correctly rounded --
-``cos`` and ``sin`` of the prey's candidate angles and ``exp`` of the capture probability -- are
-*not* evaluated here: the caller evaluates them with NumPy on contiguous arrays, exactly as the
-reference does (:func:`prey_angles`; the step is split into a move half, which returns
-``-(D_pA + D_pB)``, and a finishing half, which takes its exponential).  So every position,
-distance, case, capture and reward is bit for bit the reference's, on any CPU, and the one-trial
-path (:class:`~chasebook.chase.ChaseEnv`, which calls the reference) and the engine (which calls
-these kernels) follow the same trajectories.
+does not contract without ``fastmath``).  The functions that are not correctly rounded --
+``cos`` and ``sin`` of the prey's candidate angles, ``exp`` of the capture probability, and the
+``log``, ``cos`` and ``sin`` of the Box-Muller transform that makes the moves' normal noise --
+are the package's own (:mod:`chasebook._numba_math`, the compiled twins of
+:mod:`chasebook.detmath`, which the reference calls), not the C library's or NumPy's.  So every
+position, distance, case, capture and reward is bit for bit the reference's, on any CPU, and
+the one-trial path (:class:`~chasebook.chase.ChaseEnv`, which calls the reference) and the
+engine (which calls these kernels) follow the same trajectories.
 
 Dispatch: :func:`chasebook.backends.step_backend`.  The kernels are compiled once and cached
-(``cache=True``); they call no compiled function of another module, since numba's cache would
-not notice a change there.  One constant is taken from :mod:`chasebook.chase` (``CASE_1``);
-the tests compare every kernel with its reference.
+(``cache=True``); the functions they take from :mod:`chasebook._numba_math` are tracked by
+:data:`MATH_DIGEST`, since numba's cache would not notice a change there.  Two constants are
+taken from :mod:`chasebook.chase` (``CASE_1``, ``STEP_DRAWS_EXTRA``); the tests compare every
+kernel with its reference.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
-from chasebook.chase import CASE_1, StepOutcome
+from chasebook._numba_math import cos_turns, exp, normal_pair, sin_turns
+from chasebook.chase import CASE_1, STEP_DRAWS_EXTRA, StepOutcome
 from chasebook.config import ChaseConfig
+from chasebook.detmath import cos as det_cos
 
-__all__ = ["params", "step_positions", "observations", "world_move", "engine_finish",
-           "reset_trials", "prey_angles", "prey_angles_into", "GEOMETRY_SIZE"]
+__all__ = ["params", "step_positions", "observations", "engine_move", "engine_finish",
+           "reset_trials", "GEOMETRY_SIZE", "MATH_DIGEST"]
 
-_TWO_PI = 2.0 * math.pi
+MATH_DIGEST = "62619fa9c44e00108ff40ffd97ea386ef6aae1e5456abdeeb117b7215df15e4f"
+"""``source_digest("detmath", "_numba_math")`` this module was compiled against (see
+:mod:`chasebook._numba_math`: numba's cache does not track other modules)"""
 
 # layout of the float64 parameter vector of :func:`params`
 (_L, _HALF, _NOISE, _MAX_MOVE, _RADIUS, _COS_MAX, _SYMMETRIC, _R_NEITHER, _R_ONE, _R_CASE2,
@@ -58,7 +61,7 @@ def params(config: ChaseConfig) -> np.ndarray:
     p[_NOISE] = config.action_noise
     p[_MAX_MOVE] = config.max_move
     p[_RADIUS] = config.capture_radius
-    p[_COS_MAX] = math.cos(config.case1_angle)
+    p[_COS_MAX] = float(det_cos(config.case1_angle))
     p[_SYMMETRIC] = bool(config.case1_symmetric)
     p[_R_NEITHER] = config.reward_neither
     p[_R_ONE] = config.reward_one_in_zone
@@ -92,7 +95,7 @@ def _image(delta, world, half):
 
 @_jit
 def _norm(x, y):
-    return math.sqrt(x * x + y * y)
+    return np.sqrt(x * x + y * y)
 
 @_jit
 def _npmax(a, b):
@@ -187,7 +190,7 @@ def _reward(case, captured, prm):
     return prm[_R_CASE1]
 
 @_jit
-def _move_trial(k, pos, actions, a_row, z, prm, moved, geo, total, executed):
+def _move_trial(k, pos, actions, a_row, z, prm, moved, geo, executed):
     """Both chasers' moves (``chase.move_chasers``), the moves made (rows a_row, a_row + 1 of
     executed) and the geometry after them."""
     moved[k, 0, 0] = pos[k, 0, 0]
@@ -196,19 +199,17 @@ def _move_trial(k, pos, actions, a_row, z, prm, moved, geo, total, executed):
               executed[a_row])
     _move_one(moved[k], 2, pos[k], actions[a_row + 1, 0], actions[a_row + 1, 1], z[k, 1],
               prm, executed[a_row + 1])
-    g = geo[k]
-    _geometry(moved[k], prm[_L], prm[_HALF], g)
-    total[k] = -(g[8] + g[9])
+    _geometry(moved[k], prm[_L], prm[_HALF], geo[k])
 
 @_jit
-def _finish_trial(k, moved, geo, exp_total, u, cos_a, sin_a, prm, out):
+def _finish_trial(k, moved, geo, u, u0, prm, out):
     """Capture draw, reward and prey move of ``chase.step_positions`` after the moves;
     writes out[k] (the positions after the step) and returns (case, p, captured, reward).
-    ``exp_total[k] = exp(-(D_pA + D_pB))``; cos_a, sin_a: the prey's candidate angles."""
+    ``u[k, u0:]`` are the step's uniforms of ``chase.split_step_uniforms``."""
     g = geo[k]
     case = _case(g, prm)
-    p = exp_total[k] if case == CASE_1 else 0.0
-    captured = (case == CASE_1) and (u[k, 0] < p)
+    p = exp(-(g[8] + g[9])) if case == CASE_1 else 0.0
+    captured = (case == CASE_1) and (u[k, u0] < p)
     reward = _reward(case, captured, prm)
     mv = moved[k]
     for r in range(3):
@@ -226,10 +227,11 @@ def _finish_trial(k, moved, geo, exp_total, u, cos_a, sin_a, prm, out):
         now_a = _norm(_image(px - ax, world, half), _image(py - ay, world, half))
         now_b = _norm(_image(px - bx, world, half), _image(py - by, world, half))
         prey_move = prm[_PREY_MOVE]
-        for j in range(cos_a.shape[1]):
-            rad = prey_move * math.sqrt(u[k, 1 + 2 * j])
-            cx = _wrap(px + rad * cos_a[k, j], world)
-            cy = _wrap(py + rad * sin_a[k, j], world)
+        for j in range((u.shape[1] - u0 - 1) // 2):
+            rad = prey_move * np.sqrt(u[k, u0 + 1 + 2 * j])
+            turn = u[k, u0 + 2 + 2 * j]
+            cx = _wrap(px + rad * cos_turns(turn), world)
+            cy = _wrap(py + rad * sin_turns(turn), world)
             new_a = _norm(_image(cx - ax, world, half), _image(cy - ay, world, half))
             new_b = _norm(_image(cx - bx, world, half), _image(cy - by, world, half))
             if new_a >= now_a and new_b >= now_b:
@@ -240,15 +242,24 @@ def _finish_trial(k, moved, geo, exp_total, u, cos_a, sin_a, prm, out):
 
 # ----------------------------------------------------------------- world kernels
 @_jit
-def _world_move(pos, actions, z, prm, moved, geo, total, executed):
+def _world_move(pos, actions, z, prm, moved, geo, executed):
     for k in range(pos.shape[0]):
-        _move_trial(k, pos, actions, 2 * k, z, prm, moved, geo, total, executed)
+        _move_trial(k, pos, actions, 2 * k, z, prm, moved, geo, executed)
 
 @_jit
-def _world_finish(moved, geo, exp_total, u, cos_a, sin_a, prm, out, case, prob, captured,
-                  reward):
+def _engine_move(pos, actions, w, prm, z, moved, geo, executed):
+    """The normal draws z (b, 2) from the first two uniforms of each trial's step draws w
+    (``chase.draw_step_randomness``), then the moves."""
+    for k in range(pos.shape[0]):
+        z0, z1 = normal_pair(w[k, 0], w[k, 1])
+        z[k, 0] = z0
+        z[k, 1] = z1
+    _world_move(pos, actions, z, prm, moved, geo, executed)
+
+@_jit
+def _world_finish(moved, geo, u, prm, out, case, prob, captured, reward):
     for k in range(moved.shape[0]):
-        c, p, cap, r = _finish_trial(k, moved, geo, exp_total, u, cos_a, sin_a, prm, out)
+        c, p, cap, r = _finish_trial(k, moved, geo, u, 0, prm, out)
         case[k] = c
         prob[k] = p
         captured[k] = cap
@@ -272,8 +283,7 @@ def _reset_trials(rows, raw, prm, pos, state):
         _observe(pos[k], world, prm[_HALF], prm[_SCALE], state[2 * k], state[2 * k + 1])
 
 @_jit
-def _engine_finish(moved, geo, exp_total, u, cos_a, sin_a, prm, pos, t, ret, reward, final,
-                   status, state):
+def _engine_finish(moved, geo, w, prm, pos, t, ret, reward, final, status, state):
     """The rest of the step for the engine: positions ``pos`` (in place), step counts,
     returns, reward, whether the update is terminal (``final``), ``status`` (0 running,
     1 captured, 2 truncated) and the next scaled observations ``state`` (2b, 4).
@@ -282,7 +292,7 @@ def _engine_finish(moved, geo, exp_total, u, cos_a, sin_a, prm, pos, t, ret, rew
     max_steps = prm[_MAX_STEPS]
     boot = prm[_BOOT_TRUNC] != 0.0
     for k in range(moved.shape[0]):
-        c, p, cap, r = _finish_trial(k, moved, geo, exp_total, u, cos_a, sin_a, prm, pos)
+        c, p, cap, r = _finish_trial(k, moved, geo, w, STEP_DRAWS_EXTRA, prm, pos)
         t[k] += 1
         truncated = (t[k] >= max_steps) and not cap
         final[k] = cap if boot else (cap or truncated)
@@ -301,37 +311,17 @@ def _engine_finish(moved, geo, exp_total, u, cos_a, sin_a, prm, pos, t, ret, rew
 
 
 # ------------------------------------------------------------------------ Python entry points
-def prey_angles(u: np.ndarray, cos_out: np.ndarray | None = None,
-                sin_out: np.ndarray | None = None):
-    """cos and sin of the prey's candidate angles ``2 pi u[..., 2::2]`` (b, K), by NumPy on
-    contiguous arrays, as :func:`chasebook.chase.uniform_disc_from_uniforms` evaluates them."""
-    angle = np.asarray(_TWO_PI * u[..., 2::2], order="C")
-    return np.cos(angle, out=cos_out), np.sin(angle, out=sin_out)
+def engine_move(pos, actions, w, prm, z, moved, geo, executed):
+    """First half of the step for b trials: the normal draws ``z`` (b, 2) from each trial's
+    step draws ``w`` (b, 3 + 2K), moved positions (b, 3, 2), geometry (b, 11) and the moves
+    made, ``executed`` (2b, 2).  ``actions`` is (2b, 2), rows A, B of each trial."""
+    _engine_move(pos, actions, w, prm, z, moved, geo, executed)
 
 
-def prey_angles_into(u_angle: np.ndarray, angle: np.ndarray, cos_out: np.ndarray,
-                     sin_out: np.ndarray) -> None:
-    """:func:`prey_angles` into caller-owned buffers (the engine's call): ``u_angle`` is the view
-    ``u[:, 2::2]`` of the step's uniforms, ``angle``, ``cos_out`` and ``sin_out`` are
-    contiguous (b, K) arrays; the same NumPy operations, so the same values."""
-    np.multiply(u_angle, _TWO_PI, out=angle)
-    np.cos(angle, out=cos_out)
-    np.sin(angle, out=sin_out)
-
-
-def world_move(pos, actions, z, prm, moved, geo, total, executed):
-    """First half of the step for b trials: moved positions (b, 3, 2), geometry (b, 11),
-    ``total = -(D_pA + D_pB)`` (b,) and the moves made, ``executed`` (2b, 2).  ``actions`` is
-    (2b, 2), rows A, B of each trial."""
-    _world_move(pos, actions, z, prm, moved, geo, total, executed)
-
-
-def engine_finish(moved, geo, exp_total, u, cos_a, sin_a, prm, pos, t, ret, reward, final,
-                  status, state) -> int:
-    """Second half of the step for the engine (see ``_engine_finish``); returns the number of
-    episodes that ended."""
-    return _engine_finish(moved, geo, exp_total, u, cos_a, sin_a, prm, pos, t, ret, reward,
-                          final, status, state)
+def engine_finish(moved, geo, w, prm, pos, t, ret, reward, final, status, state) -> int:
+    """Second half of the step for the engine (see ``_engine_finish``), with the step draws
+    ``w``; returns the number of episodes that ended."""
+    return _engine_finish(moved, geo, w, prm, pos, t, ret, reward, final, status, state)
 
 
 def reset_trials(rows, raw, prm, pos, state):
@@ -374,17 +364,14 @@ def step_positions(positions, actions, z, u, config: ChaseConfig) -> StepOutcome
     prm = params(config)
     moved = np.empty((n, 3, 2))
     geo = np.empty((n, GEOMETRY_SIZE))
-    total = np.empty(n)
     executed = np.empty((2 * n, 2))
-    _world_move(p, a, zz, prm, moved, geo, total, executed)
-    cos_a, sin_a = prey_angles(uu)
+    _world_move(p, a, zz, prm, moved, geo, executed)
     out = np.empty((n, 3, 2))
     case = np.empty(n, dtype=np.int64)
     prob = np.empty(n)
     captured = np.empty(n, dtype=np.bool_)
     reward = np.empty(n)
-    _world_finish(moved, geo, np.exp(total), uu, cos_a, sin_a, prm, out, case, prob, captured,
-                  reward)
+    _world_finish(moved, geo, uu, prm, out, case, prob, captured, reward)
     return StepOutcome(out.reshape(lead + (3, 2)), moved.reshape(lead + (3, 2)),
                        reward.reshape(lead), captured.reshape(lead), case.reshape(lead),
                        prob.reshape(lead), geo[:, 8].reshape(lead).copy(),

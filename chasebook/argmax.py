@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from chasebook import detmath
 from chasebook.backends import check_backend, search_backend
 from chasebook.mesh import UNDERFLOW, Mesh, StackSearch, disc_grid
 from chasebook.ngnet import log_gaussian_exponent, log_gaussians
@@ -128,11 +129,14 @@ def level_values(c, centres, alphas, weights, xs, ys):
     dy = ys[..., None, :] - centres[..., :, -1, None]                  # (P, M, n)
     lx = c[..., None, :] - half_alpha[..., None, :] * (dx * dx)        # (P, n, M)
     shift = np.max(lx, axis=(-2, -1))                                  # (P,)
-    ex = np.exp(lx - shift[..., None, None])                           # (P, n, M), <= 1
-    ey = np.exp(-half_alpha[..., :, None] * (dy * dy))                 # (P, M, n), <= 1
-    stacked = np.stack([ex * weights[..., None, :], ex], axis=-3)      # (P, 2, n, M)
-    prod = np.matmul(stacked, ey[..., None, :, :])                     # (P, 2, n, n)
-    return prod[..., 0, :, :], prod[..., 1, :, :]
+    ex = detmath.exp(lx - shift[..., None, None])                      # (P, n, M), <= 1
+    ey = detmath.exp(-half_alpha[..., :, None] * (dy * dy))            # (P, M, n), <= 1
+    # sum over the units written out (np.sum in NumPy's own order), not np.matmul: BLAS picks
+    # its summation order by CPU, and the search's result must not depend on the machine
+    ey_t = np.swapaxes(ey, -1, -2)[..., None, :, :]                    # (P, 1, n, M)
+    num = np.sum((ex * weights[..., None, :])[..., :, None, :] * ey_t, axis=-1)   # (P, n, n)
+    den = np.sum(ex[..., :, None, :] * ey_t, axis=-1)
+    return num, den
 
 
 def ngnet_mesh_search(state_x: np.ndarray, centres: np.ndarray, alphas: np.ndarray,
@@ -217,5 +221,5 @@ def _direct_grid(state_x, centres, alphas, weights, xs, ys):
                        axis=-1)
     lg = log_gaussians(x, centres, alphas)
     lg = lg - lg.max(axis=-1, keepdims=True)
-    e = np.exp(lg)
-    return ((e @ weights) / e.sum(axis=-1)).reshape(n, n)
+    e = detmath.exp(lg)
+    return (np.sum(e * weights, axis=-1) / e.sum(axis=-1)).reshape(n, n)

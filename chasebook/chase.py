@@ -39,6 +39,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from chasebook import detmath
 from chasebook.checks import check_reset_options
 from chasebook.config import ChaseConfig
 
@@ -52,6 +53,7 @@ __all__ = [
     "uniform_disc_from_uniforms", "executed_move", "apply_move", "move_chasers", "after_a_move",
     "reward_case", "capture_probability", "rewards_from_case", "assess",
     "prey_step", "split_step_uniforms", "initial_positions", "draw_step_randomness",
+    "STEP_DRAWS_EXTRA",
     "step_positions", "validate_actions", "legal_action", "real_array", "require_simultaneous",
     "ChaseEnv",
 ]
@@ -76,7 +78,6 @@ CASE_NAMES: dict[int, str] = {
 ACTION_TOLERANCE = 1e-9
 """slack allowed above ``max_move`` when an action's length is checked (rounding of |a|)"""
 
-_TWO_PI = 2.0 * math.pi
 
 
 # ------------------------------------------------------------------------------------ geometry
@@ -228,12 +229,14 @@ def uniform_disc_from_uniforms(radius_u: np.ndarray, angle_u: np.ndarray,
     Returns
     -------
     numpy.ndarray, shape (..., 2)
-        ``radius * sqrt(radius_u) * (cos t, sin t)`` with ``t = 2 pi angle_u``.
+        ``radius * sqrt(radius_u) * (cos t, sin t)`` with ``t = 2 pi angle_u``, the cosine and
+        sine by :func:`chasebook.detmath.cos_turns` and :func:`~chasebook.detmath.sin_turns`.
     """
     r = radius * np.sqrt(np.asarray(radius_u, dtype=np.float64))
-    # contiguous input: numpy picks one inner loop for cos/sin whatever the caller's strides
-    angle = np.asarray(_TWO_PI * np.asarray(angle_u, dtype=np.float64), order="C")
-    return np.stack([r * np.cos(angle), r * np.sin(angle)], axis=-1)
+    # cos and sin of 2 pi u from the turns themselves (chasebook.detmath: the same bits on
+    # every machine, and no rounding of 2 pi u)
+    angle_u = np.asarray(angle_u, dtype=np.float64)
+    return np.stack([r * detmath.cos_turns(angle_u), r * detmath.sin_turns(angle_u)], axis=-1)
 
 
 def executed_move(action: np.ndarray, z: np.ndarray, config: ChaseConfig) -> np.ndarray:
@@ -374,7 +377,7 @@ def _case_from_geometry(g: _Geometry, config: ChaseConfig) -> np.ndarray:
     in_a = g.d_pa < config.capture_radius
     in_b = g.d_pb < config.capture_radius
     both = in_a & in_b
-    cos_max = math.cos(config.case1_angle)
+    cos_max = float(detmath.cos(config.case1_angle))
     case1 = both & _in_position(g.a_to_prey, g.a_to_b, g.d_pa, g.d_ab, cos_max)
     if config.case1_symmetric:
         case1 = case1 | (both & _in_position(g.b_to_prey, g.b_to_a, g.d_pb, g.d_ab, cos_max))
@@ -425,8 +428,7 @@ def capture_probability(positions: np.ndarray, config: ChaseConfig) -> np.ndarra
 
 
 def _capture_probability(g: _Geometry, case: np.ndarray) -> np.ndarray:
-    total = np.asarray(-(g.d_pa + g.d_pb), order="C")
-    return np.where(case == CASE_1, np.exp(total), 0.0)
+    return np.where(case == CASE_1, detmath.exp(-(g.d_pa + g.d_pb)), 0.0)
 
 
 def rewards_from_case(case: np.ndarray, captured: np.ndarray, config: ChaseConfig) -> np.ndarray:
@@ -557,22 +559,31 @@ def initial_positions(rng: np.random.Generator, config: ChaseConfig) -> np.ndarr
     return wrap_position(rng.random((3, 2)) * config.world_size, config.world_size)
 
 
+STEP_DRAWS_EXTRA = 2
+"""uniform draws of a step before ``u``: the two that make the moves' normal noise ``z``"""
+
+
 def draw_step_randomness(rng: np.random.Generator, config: ChaseConfig
                          ) -> tuple[np.ndarray, np.ndarray]:
     """Every random number one step uses, in the order of the stream contract.
 
+    One call ``w = rng.random(3 + 2 * prey_candidates)``: ``w[0]`` and ``w[1]`` give the two
+    standard normal draws by the Box-Muller transform
+    (:func:`chasebook.detmath.normal_from_uniforms`; NumPy's own ``standard_normal`` calls the C
+    library's ``exp`` and ``log1p``, whose last bits differ between machines), ``w[2:]`` is
+    ``u``.  Always drawn whole, even when a capture makes the prey's draws unused, so each
+    step consumes the same amount of the stream.
+
     Returns
     -------
     z : numpy.ndarray, shape (2,)
-        ``rng.standard_normal(2)``, the radial noise draws of A then B.
+        The radial noise draws of A then B.
     u : numpy.ndarray, shape (1 + 2K,)
-        ``rng.random(1 + 2 * prey_candidates)``, see :func:`split_step_uniforms`.  Always drawn,
-        even when a capture makes the prey's draws unused, so each step consumes the same amount
-        of the stream.
+        ``w[2:]``, see :func:`split_step_uniforms`.
     """
-    z = rng.standard_normal(2)
-    u = rng.random(1 + 2 * config.prey_candidates)
-    return z, u
+    w = rng.random(STEP_DRAWS_EXTRA + 1 + 2 * config.prey_candidates)
+    z = np.stack(detmath.normal_from_uniforms(w[0], w[1]))
+    return z, w[STEP_DRAWS_EXTRA:]
 
 
 class StepOutcome(NamedTuple):
@@ -782,8 +793,8 @@ class ChaseEnv:
     ``reset(seed=s)`` re-creates it as ``np.random.default_rng(s)``; ``reset()`` keeps it.
     ``reset`` draws ``rng.random((3, 2)) * L`` for the positions of ``[prey, A, B]``, unless
     ``options={"positions": ...}`` is given (then it draws nothing).  Every step draws exactly
-    ``z = rng.standard_normal(2)`` and then ``u = rng.random(1 + 2K)``
-    (:func:`draw_step_randomness`), whatever happens in the step.
+    ``rng.random(3 + 2K)``: two uniforms for the normal draws ``z`` of the two moves' noise,
+    then ``u`` (:func:`draw_step_randomness`), whatever happens in the step.
 
     **A step** (:func:`step_positions`, open choice 6): both chasers have chosen from the same
     observation; A moves, then B; the reward (the same for both) and the capture are assessed

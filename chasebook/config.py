@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from chasebook.checks import check_seed
+from chasebook.detmath import geometric_term
 
 __all__ = ["ChaseConfig", "FIELD_RULES", "Rule", "check_config", "check_count", "check_seeds",
            "check_training_budget"]
@@ -190,14 +191,16 @@ class ChaseConfig:
     @property
     def search_radii(self) -> tuple[float, ...]:
         """Radii I_0, I_1, ... of the search circles."""
-        return tuple(self.search_radius * self.search_shrink ** n
+        return tuple(geometric_term(self.search_radius, self.search_shrink, n)
                      for n in range(self.search_levels))
 
     def learning_rate(self, episode: int) -> float:
-        """eta_t for episode ``t`` (counted from 0): ``eta * gamma**t``, or ``eta`` unannealed."""
+        """eta_t for episode ``t`` (counted from 0): the recursion eta_t = gamma eta_{t-1} of
+        §2.4 from eta_0 = eta (:func:`chasebook.detmath.geometric_term`: one product per
+        episode, the same bits on every machine), or ``eta`` unannealed."""
         if not self.anneal:
             return float(self.eta)
-        return float(self.eta * self.gamma ** episode)
+        return geometric_term(self.eta, self.gamma, int(episode))
 
     def replace(self, **changes: Any) -> "ChaseConfig":
         """A copy with ``changes`` applied (validated)."""
@@ -447,7 +450,7 @@ def _check_search_radius(config: "ChaseConfig") -> None:
 
 
 def _check_search_levels(config: "ChaseConfig") -> None:
-    relative = config.search_shrink ** (config.search_levels - 1)
+    relative = geometric_term(1.0, config.search_shrink, config.search_levels - 1)
     if relative < MIN_RELATIVE_SEARCH_RADIUS:
         raise ValueError(
             f"ChaseConfig.search_levels = {config.search_levels} with search_shrink = "

@@ -16,9 +16,8 @@ There are two step loops, chosen by :func:`chasebook.backends.step_backend`:
   :func:`chasebook.qlearning.q_learning_step` runs for QAgent) and the compiled search, on the
   packed state of the active trials, with buffers reused from step to step and the state
   repacked only when a trial runs out of episodes.  What is left in Python per step is each
-  trial's two draws from its generator (the stream contract of
-  :func:`chasebook.chase.draw_step_randomness`, drawn into buffers), four NumPy calls for the
-  world step's cos, sin and exp (see :mod:`chasebook._numba_world`), and five kernel calls.
+  trial's draw from its generator (the stream contract of
+  :func:`chasebook.chase.draw_step_randomness`, drawn into a buffer) and five kernel calls.
 * ``"numpy"`` (:func:`_run_numpy`): the reference functions on gathered stacks, stepping the
   world through :func:`chasebook.rollout.advance`.  When B sees A's move
   (``decision_order='a_then_b'``, which the compiled loop does not implement) this loop runs
@@ -37,7 +36,8 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from chasebook.backends import step_backend
-from chasebook.chase import after_a_move, initial_positions, observations, step_positions
+from chasebook.chase import (STEP_DRAWS_EXTRA, after_a_move, initial_positions, observations,
+                             step_positions)
 from chasebook.checks import progress_bar
 from chasebook.config import (ChaseConfig, check_config, check_count, check_seeds,
                               check_training_budget)
@@ -380,11 +380,7 @@ class _Compact:
         self.next_state = np.empty_like(self.state)
         # per-step buffers, reused
         self.z = np.empty((b, 2))
-        self.u = np.empty((b, 1 + 2 * k))
-        self.u_angle = self.u[:, 2::2]
-        self.angle = np.empty((b, k))
-        self.cos = np.empty((b, k))
-        self.sin = np.empty((b, k))
+        self.w = np.empty((b, STEP_DRAWS_EXTRA + 1 + 2 * k))     # each trial's step draws
         self.path = np.empty((n_levels + 1, 2 * b, 2))
         self.info = np.empty((2, 2 * b))
         self.actions = self.path[-1]                                     # (2b, 2) view
@@ -394,16 +390,13 @@ class _Compact:
         self.moved = np.empty((b, 3, 2))
         self.executed = np.empty((2 * b, 2))             # the moves made (update_action)
         self.geo = np.empty((b, 11))                     # _numba_world.GEOMETRY_SIZE
-        self.total = np.empty(b)
-        self.exp_total = np.empty(b)
         self.reward = np.empty(b)
         self.final = np.empty(b, dtype=bool)
         self.status = np.empty(b, dtype=np.int8)
         self.raw = np.empty((b, 3, 2))                   # draws of new start positions
-        # each trial's two draws per step, into its rows of z and u (the stream contract of
-        # chase.draw_step_randomness: standard_normal(2), then random(1 + 2K))
-        self.draws = [(env_rngs[i].standard_normal, env_rngs[i].random, self.z[j], self.u[j])
-                      for j, i in enumerate(trials)]
+        # each trial's draws per step into its row of w (the stream contract of
+        # chase.draw_step_randomness: random(3 + 2K), the normal noise made from w[:, :2])
+        self.draws = [(env_rngs[i].random, self.w[j]) for j, i in enumerate(trials)]
 
     def without(self, drop, config, env_rngs, n_levels) -> "_Compact":
         keep = np.ones(self.b, dtype=bool)
@@ -420,9 +413,9 @@ def _run_compiled(config, rec, env_rngs, centres, alphas, weights, positions, ba
     :mod:`chasebook._numba_world`, :mod:`chasebook._numba_update`) on packed
     active-trial state (no gather/scatter per step; buffers reused).
 
-    Per step: each trial's draws; cos/sin of the prey's candidate angles (NumPy); the search
-    for the actions; the chasers' moves; exp of -(D_pA + D_pB) (NumPy); capture, reward, prey,
-    next observations; the search for max_a' Q(s', a'); the update of all 2b networks.  Every
+    Per step: each trial's draws; the search for the actions; the moves' normal noise and the
+    chasers' moves; capture, reward, prey, next observations; the search for max_a' Q(s', a');
+    the update of all 2b networks.  Every
     kernel computes each trial and network by the same operations as the one-trial path (the
     world step bitwise as ``chase.step_positions``, the update and the searches as QAgent's),
     so the results are the same bit for bit.  A new episode draws its start positions from the
@@ -447,20 +440,16 @@ def _run_compiled(config, rec, env_rngs, centres, alphas, weights, positions, ba
                   np.zeros(b_total, dtype=np.int64),
                   np.array([config.learning_rate(0)] * b_total), state, env_rngs, n_levels)
     while st.b:
-        for normal, uniform, z_row, u_row in st.draws:
-            normal(out=z_row)
-            uniform(out=u_row)
-        nworld.prey_angles_into(st.u_angle, st.angle, st.cos, st.sin)
+        for uniform, w_row in st.draws:
+            uniform(out=w_row)
         search_into(st.state, st.centres, st.alphas, st.weights2, kmesh, st.path, st.info)
-        nworld.world_move(st.pos, st.actions, st.z, prm, st.moved, st.geo, st.total,
-                          st.executed)
-        np.exp(st.total, out=st.exp_total)
-        n_ended = nworld.engine_finish(st.moved, st.geo, st.exp_total, st.u, st.cos, st.sin,
-                                      prm, st.pos, st.t, st.ret, st.reward, st.final,
-                                      st.status, st.next_state)
+        nworld.engine_move(st.pos, st.actions, st.w, prm, st.z, st.moved, st.geo, st.executed)
+        n_ended = nworld.engine_finish(st.moved, st.geo, st.w, prm, st.pos, st.t, st.ret,
+                                       st.reward, st.final, st.status, st.next_state)
         search_into(st.next_state, st.centres, st.alphas, st.weights2, kmesh, st.path2, st.info2)
-        nupdate.engine_update(st.state, st.executed if executed else st.actions, st.reward, st.next_value, st.final, st.eta,
-                              st.centres, st.alphas, st.weights, update_prm, st.td, st.hits)
+        nupdate.engine_update(st.state, st.executed if executed else st.actions, st.reward,
+                              st.next_value, st.final, st.eta, st.centres, st.alphas,
+                              st.weights, update_prm, st.td, st.hits)
         st.state, st.next_state = st.next_state, st.state
         if not n_ended:
             continue

@@ -114,7 +114,7 @@ def _policy_actions(act, obs, idx, config: ChaseConfig) -> np.ndarray:
     if actions.shape != (b, 2, 2):
         raise ValueError(f"policy returned actions of shape {actions.shape}, "
                          f"expected {(b, 2, 2)}")
-    norms = np.sqrt(np.sum(actions ** 2, axis=-1))
+    norms = np.sqrt(np.sum(actions * actions, axis=-1))
     if not np.all(np.isfinite(actions)) or np.any(norms > config.max_move + 1e-9):
         raise ValueError("policy returned a non-finite action or one with |a| > max_move")
     return actions

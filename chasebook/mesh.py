@@ -65,7 +65,7 @@ class Mesh:
         object.__setattr__(self, "radii", radii)
         g = np.linspace(-1.0, 1.0, int(self.points))
         object.__setattr__(self, "offsets", g)
-        inside = (g[:, None] ** 2 + g[None, :] ** 2) <= 1.0 + 1e-12
+        inside = (g[:, None] * g[:, None] + g[None, :] * g[None, :]) <= 1.0 + 1e-12
         object.__setattr__(self, "inside", inside)
 
     @classmethod
@@ -90,7 +90,9 @@ class Mesh:
         r = self.radii[level]
         xs = centre[..., 0:1] + r * self.offsets
         ys = centre[..., 1:2] + r * self.offsets
-        in_disc = (xs[..., :, None] ** 2 + ys[..., None, :] ** 2) <= self.max_move ** 2
+        x2 = xs[..., :, None] * xs[..., :, None]
+        y2 = ys[..., None, :] * ys[..., None, :]
+        in_disc = (x2 + y2) <= self.max_move * self.max_move
         return LevelPoints(xs, ys, in_disc & self.inside)
 
 
@@ -102,7 +104,7 @@ def disc_grid(resolution: int, radius: float = 1.0) -> np.ndarray:
     g = np.linspace(-radius, radius, int(resolution))
     xx, yy = np.meshgrid(g, g, indexing="ij")
     pts = np.stack([xx.ravel(), yy.ravel()], axis=-1)
-    return pts[np.sum(pts ** 2, axis=-1) <= radius ** 2 + 1e-12]
+    return pts[np.sum(pts * pts, axis=-1) <= radius * radius + 1e-12]
 
 
 class StackSearch(NamedTuple):

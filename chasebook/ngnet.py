@@ -35,6 +35,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from chasebook import detmath
+
 __all__ = [
     "LOG_2PI",
     "NGnet",
@@ -48,8 +50,9 @@ __all__ = [
     "sgd_step",
 ]
 
-LOG_2PI = float(np.log(2.0 * np.pi))
-"""log(2 pi), in the normalisation of every Gaussian (the compiled kernels use the same value)"""
+LOG_2PI = detmath.LOG_2PI
+"""log(2 pi), correctly rounded, in the normalisation of every Gaussian (the compiled kernels
+use the same value)"""
 
 
 # ------------------------------------------------------------------------------------- kernels
@@ -59,7 +62,7 @@ def log_gaussian_exponent(sq: np.ndarray, alphas: np.ndarray, n_in: int, *,
     dimensions, from the squared distances ``sq`` (..., M) and the inverse variances ``alphas``
     (..., M); with ``per_point`` ``sq`` is (..., K, M), K inputs per network.  The one place the
     NumPy side writes this expression (the normalisation is taken once per unit)."""
-    log_norm = 0.5 * n_in * (np.log(alphas) - LOG_2PI)
+    log_norm = 0.5 * n_in * (detmath.log(alphas) - LOG_2PI)
     if per_point:
         return log_norm[..., None, :] - 0.5 * alphas[..., None, :] * sq
     return log_norm - 0.5 * alphas * sq
@@ -89,7 +92,7 @@ def log_gaussians(x: np.ndarray, centres: np.ndarray, alphas: np.ndarray) -> np.
 
 def _softmax(log_g: np.ndarray) -> np.ndarray:
     shifted = log_g - np.max(log_g, axis=-1, keepdims=True)
-    e = np.exp(shifted)
+    e = detmath.exp(shifted)
     return e / np.sum(e, axis=-1, keepdims=True)
 
 
@@ -273,7 +276,7 @@ class NGnet:
         if not high > low:
             raise ValueError(f"high ({high}) must exceed low ({low})")
         centres = rng.uniform(low, high, size=(n_units, input_dim))
-        return cls(centres, np.full(n_units, sigma ** -2.0),
+        return cls(centres, np.full(n_units, 1.0 / (sigma * sigma)),
                    np.full((n_units, output_dim), float(weight)))
 
     def copy(self) -> "NGnet":
@@ -295,7 +298,7 @@ class NGnet:
     @property
     def sigmas(self) -> np.ndarray:
         """Standard deviations sigma_i = alpha_i^-1/2."""
-        return self.alphas ** -0.5
+        return 1.0 / np.sqrt(self.alphas)
 
     # ------------------------------------------------------------------------------ evaluation
     def _inputs(self, x) -> tuple[np.ndarray, bool]:
@@ -332,7 +335,7 @@ class NGnet:
         """E = |d - y(x)|^2 / 2 of eq. 4 for one sample."""
         x, d = self._sample(x, d)
         y = self.predict(x)
-        return 0.5 * float(np.sum((d - y) ** 2))
+        return 0.5 * float(np.sum((d - y) * (d - y)))
 
     def _sample(self, x, d):
         x = np.asarray(x, dtype=float)

@@ -25,6 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from chasebook import detmath
 from chasebook.argmax import SearchResult, StackSearch, ngnet_mesh_search
 from chasebook.backends import check_backend, step_backend
 from chasebook.config import ChaseConfig
@@ -106,11 +107,10 @@ def init_q_networks(config: ChaseConfig, rng: np.random.Generator, count: int):
         state = rng.uniform(-1.0, 1.0, size=(m, OBS_DIM))
         u = rng.random((m, 2))
         radius = np.sqrt(u[:, 0])
-        angle = 2.0 * np.pi * u[:, 1]
         centres[k, :, :OBS_DIM] = state
-        centres[k, :, OBS_DIM] = radius * np.cos(angle)
-        centres[k, :, OBS_DIM + 1] = radius * np.sin(angle)
-    alphas = np.full((count, m), config.init_sigma ** -2.0)
+        centres[k, :, OBS_DIM] = radius * detmath.cos_turns(u[:, 1])
+        centres[k, :, OBS_DIM + 1] = radius * detmath.sin_turns(u[:, 1])
+    alphas = np.full((count, m), 1.0 / (config.init_sigma * config.init_sigma))
     weights = np.full((count, m, 1), float(config.init_weight))
     return centres, alphas, weights
 
@@ -274,7 +274,7 @@ class QAgent:
         max_move = self.config.max_move
         grid = np.linspace(-max_move, max_move, resolution)
         xx, yy = np.meshgrid(grid, grid, indexing="ij")
-        inside = xx ** 2 + yy ** 2 <= max_move ** 2
+        inside = xx * xx + yy * yy <= max_move * max_move
         q = np.full(xx.shape, np.nan)
         q[inside] = self.q_values(obs, np.stack([xx[inside], yy[inside]], axis=-1))
         return DiscValues(grid, q)

@@ -14,20 +14,23 @@ from __future__ import annotations
 import numpy as np
 
 from chasebook.backends import step_backend
-from chasebook.chase import StepOutcome, draw_step_randomness, step_positions
+from chasebook.chase import STEP_DRAWS_EXTRA, StepOutcome, step_positions
 from chasebook.config import ChaseConfig
+from chasebook.detmath import normal_from_uniforms
 
 __all__ = ["draw_steps", "world_step", "advance"]
 
 
 def draw_steps(rngs, rows, config: ChaseConfig) -> tuple[np.ndarray, np.ndarray]:
     """The step's draws of the episodes ``rows``, each from its own generator ``rngs[i]``:
-    ``z`` (b, 2) and ``u`` (b, 1 + 2K)."""
-    z = np.empty((len(rows), 2))
-    u = np.empty((len(rows), 1 + 2 * config.prey_candidates))
+    ``z`` (b, 2) and ``u`` (b, 1 + 2K), row by row those of
+    :func:`chasebook.chase.draw_step_randomness` (the uniforms drawn per episode, the normal
+    draws made from them in one call)."""
+    w = np.empty((len(rows), STEP_DRAWS_EXTRA + 1 + 2 * config.prey_candidates))
     for k, i in enumerate(rows):
-        z[k], u[k] = draw_step_randomness(rngs[i], config)
-    return z, u
+        rngs[i].random(out=w[k])
+    z = np.stack(normal_from_uniforms(w[:, 0], w[:, 1]), axis=-1)
+    return z, w[:, STEP_DRAWS_EXTRA:]
 
 
 def world_step():

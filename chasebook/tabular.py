@@ -41,6 +41,7 @@ import numpy as np
 
 from chasebook.checks import (check_choice, check_finite, check_int, check_seed, check_unit,
                               is_real, progress_bar)
+from chasebook.detmath import geometric_term
 from chasebook.grid_pursuit import (ACTIONS, CAPTURE_RULES, MOVES, PREY_RULES, GridPursuit,
                                     state_index)
 
@@ -127,8 +128,9 @@ class TabularConfig:
         return self.n_states * len(ACTIONS)
 
     def learning_rate(self, episode: int) -> float:
-        """eta_t for episode ``episode`` (counted from 0): ``eta * eta_decay**episode``."""
-        return float(self.eta * self.eta_decay ** episode)
+        """eta_t for episode ``episode`` (counted from 0): ``eta * eta_decay**episode`` as the
+        recursion eta_t = eta_decay eta_{t-1} (:func:`chasebook.detmath.geometric_term`)."""
+        return geometric_term(self.eta, self.eta_decay, int(episode))
 
     def make_env(self) -> "GridPursuit":
         """A :class:`GridPursuit` with this configuration's task fields."""

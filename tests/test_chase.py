@@ -17,6 +17,7 @@ from chasebook.chase import (AGENTS, CASE_1, CASE_2, CASE_NEITHER, CASE_ONE_IN_Z
                              move_chasers, observations, prey_step, reward_case,
                              rewards_from_case, split_step_uniforms, step_positions,
                              uniform_disc_from_uniforms, vector_norm, wrap_position)
+from chasebook import detmath
 from chasebook.config import ChaseConfig
 
 CONFIG = ChaseConfig()
@@ -256,7 +257,11 @@ def test_capture_probability_formula_on_random_clusters():
     prob = capture_probability(p, CONFIG)
     d_pa, d_pb, _ = distances(p, L)
     assert 0 < np.sum(case == CASE_1) < n                           # the test sees both kinds
-    np.testing.assert_array_equal(prob[case == CASE_1], np.exp(-(d_pa + d_pb))[case == CASE_1])
+    # the package's own exp (the same bits on every machine), within an ulp of NumPy's
+    np.testing.assert_array_equal(prob[case == CASE_1],
+                                  detmath.exp(-(d_pa + d_pb))[case == CASE_1])
+    np.testing.assert_allclose(prob[case == CASE_1], np.exp(-(d_pa + d_pb))[case == CASE_1],
+                               rtol=3e-16, atol=0)
     assert np.all(prob[case != CASE_1] == 0.0)
 
 
@@ -435,8 +440,10 @@ def _contract_replay(seed, actions_seq, config=CONFIG):
     positions = rng.random((3, 2)) * config.world_size
     trajectory = [positions]
     for a in actions_seq:
-        z = rng.standard_normal(2)
-        u = rng.random(1 + 2 * config.prey_candidates)
+        w = rng.random(3 + 2 * config.prey_candidates)     # two for the noise, then u
+        r = math.sqrt(-2.0 * float(detmath.log(1.0 - w[0])))           # Box-Muller
+        z = np.array([r * float(detmath.cos_turns(w[1])), r * float(detmath.sin_turns(w[1]))])
+        u = w[2:]
         out = step_positions(positions[None], a[None], z[None], u[None], config)
         positions = out.positions[0]
         trajectory.append(positions)

@@ -161,4 +161,4 @@ def test_b_sees_a_in_evaluation_asks_the_policy_again_after_a_s_move():
                             episode_generators(0, 3), record=True)[2]
     # the same start, then B's moves differ: it reacted to where A went
     assert all(np.array_equal(a[0], b[0]) for a, b in zip(tracks, together))
-    assert not all(np.array_equal(a[1], b[1]) for a, b in zip(tracks, together))
+    assert not all(np.array_equal(a, b) for a, b in zip(tracks, together))

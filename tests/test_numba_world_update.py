@@ -20,6 +20,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from chasebook import _numba_math as nmath
 from chasebook import _numba_search as nsearch
 from chasebook import _numba_update as nupdate
 from chasebook import _numba_world as nworld
@@ -429,17 +430,15 @@ def test_reset_is_initial_positions_and_observations_bitwise():
     assert np.array_equal(state.reshape(b, 2, 4)[rows], want_state)
 
 
-# ----------------------------------------------------------------- the deliberate copies
+# ----------------------------------------------------------------- the shared pairwise sum
 @pytest.mark.parametrize("n", list(range(0, 300)) + [511, 512, 513, 1000, 1024, 1031, 2049,
                                                      4096 + 17, 20000])
-def test_pairwise_sum_copies_agree_with_each_other_and_with_np_sum(n):
-    """The two kernel modules each hold a copy of NumPy's pairwise sum (numba's cache does not
-    follow calls into another module); both must be bitwise ``np.sum`` of a contiguous row,
-    below and beyond NumPy's block of 128 terms."""
+def test_pairwise_sum_is_np_sum(n):
+    """The kernels' pairwise sum (chasebook._numba_math) is bitwise ``np.sum`` of a contiguous
+    row, below and beyond NumPy's block of 128 terms."""
     rng = np.random.default_rng(n)
     a = rng.standard_normal(n + 7) * np.exp(rng.uniform(-20, 20, n + 7))
     for lo in (0, 7):
         want = np.sum(a[lo:lo + n])
-        got_search = nsearch.pairwise_sum(a, lo, n)
-        got_update = nupdate.pairwise_sum(a, lo, n)
-        assert got_search == got_update == want, (n, lo, got_search, got_update, want)
+        got = nmath.pairwise_sum(a, lo, n)
+        assert got == want, (n, lo, got, want)

@@ -15,9 +15,9 @@ from chasebook.training import (TrainResult, snapshot_schedule, train, trial_gen
                                 windowed_mean)
 
 TINY = ChaseConfig(max_steps=30, n_units=10, snapshot_every=1)
-# a 3 x 3 world: captures happen within a few episodes, so episodes end at different steps in
-# different trials and the engine's per-trial resets and masking are exercised
-CAPTURING = TINY.replace(world_size=3.0)
+# a 2.5 x 2.5 world: captures happen within a few episodes, so episodes end at different steps
+# in different trials and the engine's per-trial resets and masking are exercised
+CAPTURING = TINY.replace(world_size=2.5)
 SEEDS = [0, 1, 2]
 EPISODES = 2
 VARIANTS = {"no-anneal": TINY.replace(anneal=False),

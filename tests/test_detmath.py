@@ -1,0 +1,247 @@
+"""The package's own elementary functions (chasebook.detmath) and their compiled twins
+(chasebook._numba_math): bit for bit equal to each other, about 1 ulp from the C library, and the
+only way the numerical core evaluates exp, log, sin, cos, powers and normal draws."""
+
+from __future__ import annotations
+
+import ast
+import math
+from decimal import Decimal, localcontext
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numba import njit
+
+from chasebook import _numba_math as nm
+from chasebook import _numba_search, _numba_update, _numba_world, detmath
+
+PACKAGE = Path(detmath.__file__).resolve().parent
+
+
+@njit
+def _apply(f, x):
+    out = np.empty_like(x)
+    for i in range(x.size):
+        out[i] = f(x[i])
+    return out
+
+
+@njit
+def _normals(u1, u2):
+    out = np.empty((u1.size, 2))
+    for i in range(u1.size):
+        out[i, 0], out[i, 1] = nm.normal_pair(u1[i], u2[i])
+    return out
+
+
+def _bits_equal(a, b) -> bool:
+    """Equal bit for bit, NaN payloads aside (every NaN counts as the same)."""
+    a, b = np.asarray(a), np.asarray(b)
+    nan_a, nan_b = np.isnan(a), np.isnan(b)
+    return bool(np.array_equal(nan_a, nan_b)
+                and np.array_equal(a[~nan_a].view(np.int64), b[~nan_b].view(np.int64)))
+
+
+SPECIAL = np.array([0.0, -0.0, 1.0, -1.0, 0.5, np.nan, np.inf, -np.inf, 5e-324, -5e-324,
+                    1e-310, 2.2250738585072014e-308, 1.7976931348623157e308, detmath.EXP_MAX,
+                    detmath.EXP_MIN, np.nextafter(detmath.EXP_MAX, np.inf),
+                    np.nextafter(detmath.EXP_MIN, -np.inf), -708.4, -745.0, 709.0, -1e-17, 1e-17])
+
+
+def _exp_args(rng):
+    return np.concatenate([rng.uniform(-760, 720, 200_000), rng.uniform(-2, 2, 200_000),
+                           SPECIAL])
+
+
+def _log_args(rng):
+    return np.concatenate([10.0 ** rng.uniform(-323, 308, 200_000), rng.uniform(0.5, 2, 200_000),
+                           SPECIAL])
+
+
+def _turn_args(rng):
+    return np.concatenate([rng.random(200_000), rng.uniform(-1e4, 1e4, 100_000),
+                           np.arange(-8, 9) / 8.0, SPECIAL])
+
+
+# ------------------------------------------------------------------ twins, bit for bit
+def test_compiled_exp_log_are_the_numpy_forms_bit_for_bit():
+    rng = np.random.default_rng(20021)
+    x = _exp_args(rng)
+    assert _bits_equal(_apply(nm.exp, x), detmath.exp(x))
+    y = _log_args(rng)
+    assert _bits_equal(_apply(nm.log, y), detmath.log(y))
+
+
+def test_vectorised_exp_is_the_scalar_exp_bit_for_bit():
+    x = _exp_args(np.random.default_rng(7))
+    out, t, s1, s2 = (np.empty_like(x) for _ in range(4))
+    nm.vexp(x, out, t, s1, s2, x.size)
+    assert _bits_equal(out, detmath.exp(x))
+
+
+def test_compiled_turn_functions_and_normals_are_the_numpy_forms_bit_for_bit():
+    rng = np.random.default_rng(3)
+    u = _turn_args(rng)
+    assert _bits_equal(_apply(nm.cos_turns, u), detmath.cos_turns(u))
+    assert _bits_equal(_apply(nm.sin_turns, u), detmath.sin_turns(u))
+    u1, u2 = rng.random(100_000), rng.random(100_000)
+    z = _normals(u1, u2)
+    ref = detmath.normal_from_uniforms(u1, u2)
+    assert _bits_equal(z[:, 0], ref[0]) and _bits_equal(z[:, 1], ref[1])
+
+
+def test_a_scalar_gives_the_bits_of_the_same_element_in_an_array():
+    x = _exp_args(np.random.default_rng(11))[::997]
+    whole = detmath.exp(x)
+    assert all(_bits_equal(detmath.exp(v), whole[i]) for i, v in enumerate(x))
+
+
+# ------------------------------------------------------------------ accuracy
+def _ulps(a, ref):
+    a, ref = np.asarray(a), np.asarray(ref)
+    fin = np.isfinite(ref) & (ref != 0)
+    return np.abs(a[fin] - ref[fin]) / np.spacing(np.abs(ref[fin]))
+
+
+def test_exp_and_log_are_within_one_ulp_of_the_c_library():
+    rng = np.random.default_rng(5)
+    x = _exp_args(rng)
+    ref = np.array([math.exp(v) if v <= detmath.EXP_MAX else (np.inf if v > 0 else np.nan)
+                    for v in x])
+    got = detmath.exp(x)
+    assert _ulps(got, ref).max() <= 1.0
+    assert np.all(got[np.isposinf(x)] == np.inf) and np.all(got[np.isneginf(x)] == 0.0)
+    y = _log_args(rng)
+    y = y[np.isfinite(y) & (y > 0)]
+    assert _ulps(detmath.log(y), [math.log(v) for v in y]).max() <= 1.0
+    assert detmath.log(0.0) == -np.inf and np.isnan(detmath.log(-1.0))
+    assert detmath.log(np.inf) == np.inf
+
+
+def test_turn_functions_are_accurate_and_exact_at_quarter_turns():
+    rng = np.random.default_rng(9)
+    u = rng.random(100_000)
+    assert np.abs(detmath.cos_turns(u) - np.cos(2 * np.pi * u)).max() < 1e-15
+    assert np.abs(detmath.sin_turns(u) - np.sin(2 * np.pi * u)).max() < 1e-15
+    quarters = np.arange(-8, 9) / 4.0
+    assert np.array_equal(detmath.cos_turns(quarters), np.round(np.cos(2 * np.pi * quarters)))
+    assert np.array_equal(detmath.sin_turns(quarters), np.round(np.sin(2 * np.pi * quarters)))
+    assert np.isnan(detmath.cos_turns(np.inf)) and np.isnan(detmath.sin_turns(np.nan))
+    assert abs(float(detmath.cos(math.pi / 6)) - math.sqrt(3) / 2) <= 2.3e-16
+
+
+def test_box_muller_draws_are_standard_normal():
+    rng = np.random.default_rng(2002)
+    z0, z1 = detmath.normal_from_uniforms(rng.random(200_000), rng.random(200_000))
+    z = np.concatenate([z0, z1])
+    assert abs(z.mean()) < 0.01 and abs(z.std() - 1.0) < 0.01
+    assert abs(np.mean(z0 * z1)) < 0.01                  # the two of a pair uncorrelated
+    assert np.mean(np.abs(z) > 1.959963984540054) == pytest.approx(0.05, abs=0.003)
+    # 1 - u is exact, so u = 0 gives radius 0, not an infinite draw
+    assert detmath.normal_from_uniforms(0.0, 0.3)[0] == 0.0
+
+
+def test_constants_are_the_correctly_rounded_values():
+    with localcontext() as ctx:
+        ctx.prec = 50
+        pi = Decimal("3.14159265358979323846264338327950288419716939937510")
+        for value, exact in ((detmath.LOG_2PI, (2 * pi).ln()), (detmath.INV_2PI, 1 / (2 * pi)),
+                             (detmath.LOG2E, 1 / Decimal(2).ln())):
+            low, high = Decimal(np.nextafter(value, -1)), Decimal(np.nextafter(value, 2))
+            assert abs(Decimal(value) - exact) <= min(abs(low - exact), abs(high - exact))
+        assert Decimal(detmath.LN2_HI) + Decimal(detmath.LN2_LO) == pytest.approx(
+            Decimal(2).ln(), abs=Decimal("3e-26"))
+    assert (float(detmath.LN2_HI) * 2 ** 32).is_integer()          # n * LN2_HI is exact
+
+
+def test_geometric_term_is_the_recursion():
+    eta, gamma = 0.1, 0.996
+    x = eta
+    for t in range(1, 1500):
+        x = gamma * x
+        assert detmath.geometric_term(eta, gamma, t) == x
+    assert detmath.geometric_term(0.3, 1.0, 999) == 0.3
+    with pytest.raises(ValueError, match="index"):
+        detmath.geometric_term(0.1, 0.9, -1)
+
+
+# ------------------------------------------------------------------ the cache digests
+def test_recorded_source_digests_are_current():
+    """numba's cache does not see a change in another module: every kernel module records the
+    digest of the math it was compiled against, and editing that string re-stamps the file."""
+    stale = []
+    if nm.DETMATH_DIGEST != nm.source_digest("detmath"):
+        stale.append(f"_numba_math.DETMATH_DIGEST = {nm.source_digest('detmath')!r}")
+    want = nm.source_digest("detmath", "_numba_math")
+    for module in (_numba_search, _numba_update, _numba_world):
+        if module.MATH_DIGEST != want:
+            stale.append(f"{module.__name__}.MATH_DIGEST = {want!r}")
+    assert not stale, "update (in this order): " + "; ".join(stale)
+
+
+# ------------------------------------------------------------------ what the core may call
+CORE = ("config", "mesh", "detmath", "ngnet", "chase", "argmax", "baselines", "qlearning",
+        "rollout", "training", "evaluation", "engine", "tabular", "grid_pursuit",
+        "pettingzoo_env", "gym_env", "_numba_math", "_numba_search", "_numba_update",
+        "_numba_world")
+"""the modules whose floating-point values reach a trajectory or an evaluation"""
+
+BANNED = {"exp", "exp2", "expm1", "log", "log2", "log10", "log1p", "sin", "cos", "tan",
+          "arctan", "arctan2", "atan", "atan2", "hypot", "power", "pow", "float_power",
+          "standard_normal", "normal", "matmul", "dot", "einsum", "tensordot", "inner",
+          "vdot"}
+"""functions whose last bit depends on the machine (C library, NumPy's SIMD dispatch, BLAS)"""
+
+
+INTEGER_POWERS = {"self.size ** 4", "bins ** state_dims"}
+"""powers of integers (table sizes), exact"""
+
+
+def _violations(path: Path) -> list[str]:
+    tree = ast.parse(path.read_text())
+    in_messages = {id(n) for s in ast.walk(tree) if isinstance(s, ast.JoinedStr)
+                   for n in ast.walk(s)}          # f-strings: error messages, no results
+    found = []
+    for node in ast.walk(tree):
+        if id(node) in in_messages:
+            continue
+        if isinstance(node, ast.Attribute) and node.attr in BANNED and isinstance(
+                node.value, ast.Name) and node.value.id in ("np", "math", "numpy", "rng"):
+            found.append(f"{path.name}:{node.lineno} {node.value.id}.{node.attr}")
+        if isinstance(node, ast.Attribute) and node.attr in ("standard_normal", "normal"):
+            found.append(f"{path.name}:{node.lineno} .{node.attr}")
+        if isinstance(node, ast.BinOp) and isinstance(node.op, (ast.Pow, ast.MatMult)):
+            ints = all(isinstance(v, ast.Constant) and type(v.value) is int
+                       for v in (node.left, node.right))
+            if not ints and ast.unparse(node) not in INTEGER_POWERS:
+                found.append(f"{path.name}:{node.lineno} {type(node.op).__name__}")
+        if isinstance(node, ast.keyword) and node.arg == "fastmath":
+            found.append(f"{path.name}:{node.lineno} fastmath")
+    return found
+
+
+def test_the_core_calls_no_machine_dependent_function():
+    found = []
+    for name in CORE:
+        found += _violations(PACKAGE / f"{name}.py")
+    allowed = {"detmath.py"}          # defines the functions (math.ldexp of exact powers only)
+    found = [f for f in found if f.split(":")[0] not in allowed]
+    assert not found, found
+
+
+def test_no_fastmath_anywhere_in_the_package():
+    found = [f for p in sorted(PACKAGE.rglob("*.py")) for f in _violations(p)
+             if f.endswith("fastmath")]
+    assert not found, found
+
+
+def test_the_source_check_catches_planted_calls(tmp_path):
+    bad = tmp_path / "bad.py"
+    bad.write_text("import numpy as np\nimport math\n"
+                   "a = np.exp(1.0)\nb = math.cos(2.0)\nc = 2.0 ** 0.5\nd = x @ y\n"
+                   "e = rng.standard_normal(2)\nf = 10 ** 6\n"
+                   "from numba import njit\n@njit(fastmath=True)\ndef g(x):\n    return x\n")
+    found = sorted(f.split(" ", 1)[1] for f in _violations(bad))
+    assert found == sorted(["np.exp", "math.cos", "Pow", "MatMult", "rng.standard_normal",
+                            ".standard_normal", "fastmath"]), found

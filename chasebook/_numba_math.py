@@ -40,7 +40,7 @@ from chasebook.detmath import (COS_C, EXP_C, EXP_MAX, EXP_MIN, LN2_HI, LN2_LO, L
 __all__ = ["exp", "log", "cos_turns", "sin_turns", "normal_pair", "vexp", "pairwise_sum",
            "dot2_lanes", "MAGIC_BITS", "DETMATH_DIGEST", "source_digest"]
 
-DETMATH_DIGEST = "269b1175150ed1eb51308b0f4b4751d5396f0cdde3f9c836fbb985fb9fffce4e"
+DETMATH_DIGEST = "08014f27348b34628d1cef8d13b56a7364f15dd27d378b7e904d68d2a4808758"
 """SHA-256 of chasebook/detmath.py that this module was last compiled against (see the notes)"""
 
 

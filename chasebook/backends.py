@@ -13,7 +13,9 @@ reference the kernels are tested against; they are selected explicitly:
 
 The compiled world step is bitwise the reference's; the compiled search and update agree with
 theirs to about 1e-13 and 1e-15 relative (tested), not bitwise, so the same seed gives the same
-run only with the same backends.
+run only with the same backends.  Either backend gives the same bits on every machine: both
+evaluate every elementary function with :mod:`chasebook.detmath` (or its compiled twin) and
+sum in an order the code fixes.
 """
 
 from __future__ import annotations

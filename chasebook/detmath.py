@@ -19,7 +19,7 @@ the code fixes:
   of a turn ``u - floor(u)`` times 4 is split exactly into a quadrant ``q`` and ``|r| <= 1/2``, and ``sin``/``cos`` of ``(pi/2) r`` come from
   their Taylor series, so no multiple of ``pi`` is ever rounded (``sin_turns(0.5)`` is 0);
 * :func:`cos` in radians, as ``cos_turns(x / 2 pi)``, for the one angle a configuration gives
-  (``case1_angle``);
+  (``case1_angle``), and :func:`atan2`, the direction of a move the book reports (Fig. 7);
 * :func:`normal_from_uniforms` -- standard normal draws by the Box-Muller transform of two
   uniform draws, ``sqrt(-2 log(1 - u1)) (cos 2 pi u2, sin 2 pi u2)``; NumPy's own
   ``standard_normal`` calls the C library's ``exp`` and ``log1p``;
@@ -46,7 +46,8 @@ from fractions import Fraction
 import numpy as np
 
 __all__ = ["exp", "log", "cos_turns", "sin_turns", "cos", "normal_from_uniforms",
-           "geometric_term", "LOG_2PI", "INV_2PI", "LOG2E", "LN2_HI", "LN2_LO", "SIN_C", "COS_C",
+           "geometric_term", "atan2", "PI", "HALF_PI", "QUARTER_PI", "TAN_PI_8", "ATAN_C",
+           "LOG_2PI", "INV_2PI", "LOG2E", "LN2_HI", "LN2_LO", "SIN_C", "COS_C",
            "EXP_C", "LOG_C", "MAGIC", "EXP_MAX", "EXP_MIN", "SQRT_HALF", "POW2", "POW2_OFFSET"]
 
 # ------------------------------------------------------------------------------ constants
@@ -71,6 +72,12 @@ with localcontext() as _ctx:
                   for k in range(11))
     COS_C = tuple(float((-1) ** k * _HALF_PI ** (2 * k) / math.factorial(2 * k))
                   for k in range(11))
+    PI = float(_PI_50)
+    """pi, correctly rounded"""
+    HALF_PI = float(_HALF_PI)
+    QUARTER_PI = float(_PI_50 / 4)
+    TAN_PI_8 = float(Decimal(2).sqrt() - 1)
+    """tan(pi/8) = sqrt(2) - 1: above it :func:`atan2` reduces by pi/4"""
 del _ctx, _ln2, _ln2_hi
 
 EXP_C = tuple(1.0 / math.factorial(k) for k in range(14))
@@ -78,6 +85,9 @@ EXP_C = tuple(1.0 / math.factorial(k) for k in range(14))
 
 LOG_C = tuple(2.0 / (2 * k + 1) for k in range(1, 12))
 """coefficients 2/(2k+1), k = 1..11, of 2 atanh(s) = 2s + s (sum_k LOG_C[k-1] s^(2k))"""
+
+ATAN_C = tuple((1.0 if k % 2 == 0 else -1.0) / (2 * k + 1) for k in range(1, 22))
+"""Taylor coefficients (-1)^k/(2k+1), k = 1..21, of atan(u) = u + u (sum_k ATAN_C[k-1] u^(2k))"""
 
 MAGIC = 6755399441055744.0
 """1.5 * 2^52: adding it to |t| < 2^51 rounds t to an integer (the exponent of exp)"""
@@ -198,6 +208,33 @@ def cos(x):
     """``cos(x)`` in radians as :func:`cos_turns` of ``x / 2 pi`` (a few ulp for |x| up to a few
     turns; the same bits on every machine)."""
     return cos_turns(_f64(x) * INV_2PI)
+
+
+def atan2(y, x):
+    """The angle of the point (x, y) in (-pi, pi], as ``np.arctan2`` (signed zeros and
+    infinities included), the same bits on every machine (a few ulp).  The ratio of the smaller
+    to the larger coordinate ``t`` in [0, 1] is reduced to ``|u| <= tan(pi/8)`` by
+    ``atan t = pi/4 + atan((t - 1)/(t + 1))`` and ``atan u`` comes from its Taylor series."""
+    y, x = np.broadcast_arrays(_f64(y), _f64(x))
+    ay, ax = np.abs(y), np.abs(x)
+    swap = ay > ax
+    num, den = np.where(swap, ax, ay), np.where(swap, ay, ax)
+    both_inf = np.isinf(num) & np.isinf(den)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.where(den == 0.0, 0.0, np.where(both_inf, 1.0, num / np.where(den == 0.0, 1.0,
+                                                                            den)))
+    high = t > TAN_PI_8
+    u = np.where(high, (t - 1.0) / (t + 1.0), t)
+    z = u * u
+    p = np.full_like(z, ATAN_C[-1])
+    for c in ATAN_C[-2::-1]:
+        p = p * z + c
+    a = u + u * (z * p)
+    a = np.where(high, QUARTER_PI + a, a)
+    a = np.where(swap, HALF_PI - a, a)
+    a = np.where(np.signbit(x), PI - a, a)
+    out = np.where(np.signbit(y), -a, a)
+    return np.where(np.isnan(x) | np.isnan(y), np.nan, out)
 
 
 def normal_from_uniforms(u1, u2):

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from chasebook import detmath
 from chasebook.situations import direction_error
 from chasebook.training import TrainResult
 
@@ -38,8 +39,8 @@ def approach_errors(agents, states: int = 200, seed: int = 0) -> np.ndarray:
         errors = []
         for o in obs:
             action, _ = agent.greedy(o)
-            errors.append(direction_error(np.arctan2(action[1], action[0]),
-                                          np.arctan2(o[1], o[0])))
+            errors.append(direction_error(float(detmath.atan2(action[1], action[0])),
+                                          float(detmath.atan2(o[1], o[0]))))
         out.append(np.degrees(np.median(errors)))
     return np.array(out)
 

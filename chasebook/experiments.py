@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from chasebook import detmath
 from chasebook.config import ChaseConfig
 from chasebook.engine import train_many
 from chasebook.evaluation import EvalResult, evaluate, evaluate_policy
@@ -219,7 +220,7 @@ class QSnapshot:
 
     @property
     def direction(self) -> float:
-        return float(np.arctan2(self.action[1], self.action[0]))
+        return float(detmath.atan2(self.action[1], self.action[0]))
 
     @property
     def direction_error(self) -> float | None:

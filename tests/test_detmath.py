@@ -131,6 +131,17 @@ def test_turn_functions_are_accurate_and_exact_at_quarter_turns():
     assert abs(float(detmath.cos(math.pi / 6)) - math.sqrt(3) / 2) <= 2.3e-16
 
 
+def test_atan2_is_accurate_and_follows_numpy_at_zeros_and_infinities():
+    rng = np.random.default_rng(13)
+    y = rng.standard_normal(200_000) * np.exp(rng.uniform(-5, 5, 200_000))
+    x = rng.standard_normal(200_000) * np.exp(rng.uniform(-5, 5, 200_000))
+    assert _ulps(detmath.atan2(y, x), np.arctan2(y, x)).max() <= 4.0
+    special = [0.0, -0.0, 1.0, -1.0, np.inf, -np.inf]
+    yy, xx = np.meshgrid(special, special)
+    assert _bits_equal(detmath.atan2(yy, xx), np.arctan2(yy, xx))
+    assert np.isnan(detmath.atan2(np.nan, 1.0)) and np.isnan(detmath.atan2(1.0, np.nan))
+
+
 def test_box_muller_draws_are_standard_normal():
     rng = np.random.default_rng(2002)
     z0, z1 = detmath.normal_from_uniforms(rng.random(200_000), rng.random(200_000))
@@ -177,15 +188,17 @@ def test_recorded_source_digests_are_current():
     for module in (_numba_search, _numba_update, _numba_world):
         if module.MATH_DIGEST != want:
             stale.append(f"{module.__name__}.MATH_DIGEST = {want!r}")
-    assert not stale, "update (in this order): " + "; ".join(stale)
+    assert not stale, ("stale: " + "; ".join(stale)
+                       + " -- run python tools/update_kernel_digests.py")
 
 
 # ------------------------------------------------------------------ what the core may call
 CORE = ("config", "mesh", "detmath", "ngnet", "chase", "argmax", "baselines", "qlearning",
         "rollout", "training", "evaluation", "engine", "tabular", "grid_pursuit",
         "pettingzoo_env", "gym_env", "_numba_math", "_numba_search", "_numba_update",
-        "_numba_world")
-"""the modules whose floating-point values reach a trajectory or an evaluation"""
+        "_numba_world", "situations", "experiments", "diagnostics")
+"""the modules whose floating-point values reach a trajectory, an evaluation or a reported
+direction"""
 
 BANNED = {"exp", "exp2", "expm1", "log", "log2", "log10", "log1p", "sin", "cos", "tan",
           "arctan", "arctan2", "atan", "atan2", "hypot", "power", "pow", "float_power",

@@ -1,5 +1,5 @@
 """Command line: ``chasebook reproduce``, ``chasebook evaluate``, ``chasebook train``,
-``chasebook sweep``.
+``chasebook sweep``, ``chasebook verify``.
 
 ``chasebook reproduce`` runs every experiment of the paper (Figs. 3-7, the baselines, the paper's
 configuration beside the headline one), writes results (npz, JSON) and figures (PNG, SVG) to
@@ -348,6 +348,17 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def cmd_verify(args) -> int:
+    """Every argument is checked (one-line error, exit 2) before any trial runs; exit 1 when
+    a regenerated trial differs from the committed one."""
+    from chasebook.sweep import parse_seeds
+    from chasebook.verify import run_verify
+
+    seeds = None if args.seeds is None else parse_seeds(args.seeds)
+    return run_verify(args.table, data_dir=args.data_dir, sample=args.sample, seeds=seeds,
+                      all_tables=args.all_tables, workers=args.workers, list_only=args.list)
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with a one-line error (the usage is one ``--help`` away)."""
 
@@ -457,6 +468,44 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--batch", default=None, help="seeds of a cell trained together in one task (default: 5)")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar (default: a bar when stderr is a terminal)")
     sw.set_defaults(func=cmd_sweep)
+
+    from chasebook.verify import DEFAULT_SAMPLE
+
+    ve = sub.add_parser(
+        "verify", help="regenerate a sample of the committed trials here, compare bytes",
+        description="Run a sample of the committed trials again on this machine, from their "
+                    "seeds, and compare the results with the committed tables, learning "
+                    "curves and agents files byte for byte.  Prints this machine and the one "
+                    "that made the data, then per trial: equal or differs (with the first "
+                    "differing field) and the time taken.  Exit status 0 if every trial is "
+                    "equal, 1 if any differs, 2 for a bad argument.")
+    ve.add_argument("--table", action="append", metavar="NAME[:FIELD=VALUE,...]",
+                    help="a committed table (annealing_map, sensitivity_max_steps, ...) or "
+                         "agents set (headline_agents), optionally narrowed to the cells "
+                         "whose axes have these values (HEADLINE: the headline "
+                         "configuration's value); repeat for more (default: the default "
+                         "sample: " + "; ".join(DEFAULT_SAMPLE) + ")")
+    ve.add_argument("--all-tables", action="store_true",
+                    help="every committed table and agents set (default: off, the default "
+                         "sample)")
+    ve.add_argument("--sample", type=count_argument("sample", 1000), default=None,
+                    metavar="N",
+                    help="trials of each table or cell: the N cheapest by the committed "
+                         "learning curves (default: 1)")
+    ve.add_argument("--seeds", default=None, metavar="A-B|A,B,...",
+                    help="these seeds of each table or cell instead of the cheapest "
+                         "(default: none, the cheapest)")
+    ve.add_argument("--workers", type=count_argument("workers", 1024), default=None,
+                    metavar="N",
+                    help="processes, one trial each at a time (default: the number of cores, "
+                         "at most one per trial)")
+    ve.add_argument("--data-dir", default=None, metavar="DIR",
+                    help="the committed data to compare with (default: the package's "
+                         "chasebook/data)")
+    ve.add_argument("--list", action="store_true",
+                    help="print the trials that would be regenerated, and their cost, and "
+                         "stop (default: off)")
+    ve.set_defaults(func=cmd_verify)
     return parser
 
 

@@ -382,6 +382,13 @@ CURVES: dict[str, str] = {
 """The committed learning curves of the map's trials and the command that writes each (from
 the store the table's sweep left behind)."""
 
+AGENTS: dict[str, str] = {
+    "headline_agents": "chasebook train --config headline --trials 10 --seed 0 "
+                       "--out chasebook/data",
+}
+"""The committed trained agents (``chasebook/data/<name>_seed<S>.npz``, one per seed) and the
+command that writes them (:func:`committed_agent_paths`)."""
+
 
 def load_curves_table(name: str):
     """Committed learning curves: ``{cell: array (seeds, windows)}`` in seed order."""

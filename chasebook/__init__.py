@@ -13,6 +13,8 @@ The public API:
 * :func:`save_agents`, :func:`load_agents`, :func:`save_result`, :func:`load_result`.
 """
 
+from importlib.util import find_spec as _find_spec
+
 from chasebook._version import __version__
 from chasebook.argmax import brute_force_argmax, mesh_search, ngnet_mesh_search
 from chasebook.baselines import heuristic_policy, random_policy
@@ -25,6 +27,14 @@ from chasebook.mesh import Mesh
 from chasebook.ngnet import NGnet
 from chasebook.qlearning import QAgent
 from chasebook.training import TrainResult, train
+
+if _find_spec("gymnasium") is not None:
+    # Gymnasium 1.x loads no plugin entry points: registering here is what makes
+    # gymnasium.make("chasebook/Chase-v0") work after `import chasebook` (the pyproject entry
+    # point serves Gymnasium releases that do load plugins)
+    from chasebook.env_options import register_envs as _register_envs
+
+    _register_envs()
 
 __all__ = [
     "AGENTS", "ChaseConfig", "ChaseEnv", "EvalResult", "Mesh", "NGnet", "QAgent", "TrainResult",

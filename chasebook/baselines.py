@@ -6,9 +6,12 @@
   geometry of §3.2 ("two chasers ... attack a prey from both sides", §3.1): A closes in on the
   prey from its own side, B goes round to the far side.
 
-Both take the chasers' observations only (each chaser uses its own row), in either form the
-environment uses: a dict ``{"chaser_A": (4,), "chaser_B": (4,)}`` (returns a dict of ``(2,)``
-actions) or an array ``(..., 2, 4)`` (returns ``(..., 2, 2)``).
+Both take the chasers' observations only (each chaser uses its own row), in any form the
+environments use: a dict ``{"chaser_A": (4,), "chaser_B": (4,)}`` of :class:`chasebook.ChaseEnv`,
+a dict ``{"chaser_0": (4,), "chaser_1": (4,)}`` of the PettingZoo view
+(:class:`chasebook.pettingzoo_env.ChaseParallelEnv`, ``chaser_0`` being A), each returning a dict
+of ``(2,)`` actions with the same keys, or an array ``(..., 2, 4)`` with rows A, B (returns
+``(..., 2, 2)``; SuperSuit's vector rows ``(2 n, 4)`` are ``(n, 2, 4)`` once reshaped).
 
 References
 ----------
@@ -26,36 +29,58 @@ import numpy as np
 from chasebook.chase import AGENTS, minimal_image, uniform_disc_from_uniforms, vector_norm
 from chasebook.config import ChaseConfig
 
-__all__ = ["random_policy", "heuristic_policy", "HEURISTIC_NEAR"]
+__all__ = ["random_policy", "heuristic_policy", "HEURISTIC_NEAR", "PARALLEL_AGENTS"]
 
 HEURISTIC_NEAR = 0.3
 """distance from the prey at which the heuristic chasers aim to stand.  Both at 0.3 on opposite
 sides is case 1 with capture probability exp(-0.6) = 0.55 per step"""
 
 
+PARALLEL_AGENTS: tuple[str, str] = ("chaser_0", "chaser_1")
+"""the PettingZoo view's names of chasers A and B (:data:`chasebook.pettingzoo_env.AGENT_NAMES`)"""
+
+
+def _dict_keys(observations: Mapping) -> tuple[str, str]:
+    """Which names a dict of observations uses: :data:`chasebook.AGENTS` or
+    :data:`PARALLEL_AGENTS` (``ValueError`` if neither pair, or both, is complete)."""
+    package = all(agent in observations for agent in AGENTS)
+    parallel = all(agent in observations for agent in PARALLEL_AGENTS)
+    if package and parallel:
+        raise ValueError(f"observations has entries for both {list(AGENTS)} and "
+                         f"{list(PARALLEL_AGENTS)}: which are A and B is ambiguous")
+    if package:
+        return AGENTS
+    if parallel:
+        return PARALLEL_AGENTS
+    present = sorted(str(key) for key in observations)
+    raise ValueError(f"observations has no entry for agent(s) "
+                     f"{[agent for agent in AGENTS if agent not in observations]}: expected "
+                     f"the keys {list(AGENTS)} (chasebook.ChaseEnv) or {list(PARALLEL_AGENTS)} "
+                     f"(the PettingZoo view), got {present}")
+
+
 def _as_array(observations: Any, config: ChaseConfig | None
-              ) -> tuple[np.ndarray, bool, ChaseConfig]:
-    """The observations as an array (..., 2, 4), whether they came as a dict, and the config
-    (``ChaseConfig()`` if None)."""
+              ) -> tuple[np.ndarray, tuple[str, str] | None, ChaseConfig]:
+    """The observations as an array (..., 2, 4), the dict keys they came with (None for an
+    array), and the config (``ChaseConfig()`` if None)."""
     config = ChaseConfig() if config is None else config
     if isinstance(observations, Mapping):
-        missing = [agent for agent in AGENTS if agent not in observations]
-        if missing:
-            raise ValueError(f"observations has no entry for agent(s) {missing}")
-        obs = np.stack([np.asarray(observations[agent], dtype=np.float64) for agent in AGENTS])
+        keys = _dict_keys(observations)
+        obs = np.stack([np.asarray(observations[agent], dtype=np.float64) for agent in keys])
         if obs.shape != (2, 4):
             raise ValueError(f"each observation must have shape (4,), got {obs.shape[1:]}")
-        return obs, True, config
+        return obs, keys, config
     obs = np.asarray(observations, dtype=np.float64)
     if obs.shape[-2:] != (2, 4):
         raise ValueError(f"observations must be a dict of (4,) arrays or an array of shape "
                          f"(..., 2, 4), got shape {obs.shape}")
-    return obs, False, config
+    return obs, None, config
 
 
-def _as_output(actions: np.ndarray, as_dict: bool) -> dict[str, np.ndarray] | np.ndarray:
-    if as_dict:
-        return {agent: actions[i].copy() for i, agent in enumerate(AGENTS)}
+def _as_output(actions: np.ndarray, keys: tuple[str, str] | None
+               ) -> dict[str, np.ndarray] | np.ndarray:
+    if keys is not None:
+        return {agent: actions[i].copy() for i, agent in enumerate(keys)}
     return actions
 
 
@@ -66,7 +91,8 @@ def random_policy(observations: Any, rng: np.random.Generator,
     Parameters
     ----------
     observations : dict or array_like (..., 2, 4)
-        Used only for its form and batch shape.
+        Used only for its form and batch shape (a dict keyed ``chaser_A``/``chaser_B`` or
+        ``chaser_0``/``chaser_1``).
     rng : numpy.random.Generator
         One call ``rng.random(batch_shape + (2, 2))`` per call (``(2, 2)`` for a dict): row ``i``
         is chaser ``i``'s ``(radius_u, angle_u)``, mapped by
@@ -80,10 +106,9 @@ def random_policy(observations: Any, rng: np.random.Generator,
     dict of str to numpy.ndarray (2,), or numpy.ndarray (..., 2, 2)
         Same form as ``observations``.
     """
-    obs, as_dict, config = _as_array(observations, config)
+    obs, keys, config = _as_array(observations, config)
     u = rng.random(obs.shape[:-1] + (2,))
-    return _as_output(uniform_disc_from_uniforms(u[..., 0], u[..., 1], config.max_move),
-                      as_dict)
+    return _as_output(uniform_disc_from_uniforms(u[..., 0], u[..., 1], config.max_move), keys)
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -117,8 +142,8 @@ def heuristic_policy(observations: Any, config: ChaseConfig | None = None,
     Parameters
     ----------
     observations : dict or array_like (..., 2, 4)
-        As returned by :class:`chasebook.chase.ChaseEnv` or
-        :func:`chasebook.chase.observations`.
+        As returned by :class:`chasebook.chase.ChaseEnv`, by the PettingZoo view (keys
+        ``chaser_0``/``chaser_1``) or by :func:`chasebook.chase.observations`.
     config : ChaseConfig, optional
         Uses ``max_move`` and ``world_size``; ``ChaseConfig()`` if omitted.
     near : float
@@ -129,7 +154,7 @@ def heuristic_policy(observations: Any, config: ChaseConfig | None = None,
     dict of str to numpy.ndarray (2,), or numpy.ndarray (..., 2, 2)
         Same form as ``observations``.
     """
-    obs, as_dict, config = _as_array(observations, config)
+    obs, keys, config = _as_array(observations, config)
     a_to_prey = obs[..., 0, 0:2]
     b_to_prey = obs[..., 1, 0:2]
     b_to_a = obs[..., 1, 2:4]
@@ -140,4 +165,4 @@ def heuristic_policy(observations: Any, config: ChaseConfig | None = None,
     target_b = b_to_prey + near * _unit(a_to_prey_seen_by_b)
     actions = np.stack([_move_toward(target_a, config.max_move),
                         _move_toward(target_b, config.max_move)], axis=-2)
-    return _as_output(actions, as_dict)
+    return _as_output(actions, keys)

@@ -5,7 +5,17 @@ Single-agent libraries (Stable-Baselines3, CleanRL's scripts, ...) expect one
 ``gymnasium.Env``.  :class:`ChaseSingleAgentEnv` is the chase of §3.1-3.2 of Tamakoshi & Ishii
 (2002) seen by one chaser, the *learner* (A by default); the other chaser, the *partner*, is part
 of the environment and acts by a fixed policy: the hand-written heuristic, the random policy, a
-trained chasebook agent (:class:`chasebook.QAgent`, acting greedily) or any function.
+trained chasebook agent (:class:`chasebook.QAgent`, acting greedily), a trained model of
+another library (an object with ``predict``, such as a Stable-Baselines3 model) or any function.
+
+**The Gymnasium id.**  ``gymnasium.make("chasebook/Chase-v0", **options)`` (:data:`ENV_ID`,
+registered by :func:`chasebook.env_options.register_envs` when this module is imported) makes
+the environment through :func:`make_single_agent_env`: inside a ``TimeLimit`` at
+``config.max_steps`` (so ``env.spec.max_episode_steps`` is the episode cap), under
+``gymnasium.make``'s passive checker and order enforcer.  Gymnasium 1.x loads no plugins, so
+the id exists once this module is imported;
+``gymnasium.make("chasebook.gym_env:chasebook/Chase-v0")`` imports it itself.  For
+Stable-Baselines3 pass ``dtype="float32"`` (or use :mod:`chasebook.sb3_support`).
 
 References
 ----------
@@ -27,16 +37,17 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
     raise ImportError("chasebook.gym_env needs Gymnasium: "
                       "pip install chasebook[pettingzoo]") from exc
 
-from chasebook.baselines import heuristic_policy, random_policy
 from chasebook.chase import AGENTS, ChaseEnv, require_simultaneous
 from chasebook.config import ChaseConfig
-from chasebook.pettingzoo_env import ACTION_SPACES, OUT_OF_DISC, Disc, action_in_disc
+from chasebook.env_options import (DEFAULT_OUT_OF_DISC, ENV_ID, action_in_disc,
+                                   check_action_space, check_out_of_disc, register_envs,
+                                   space_dtype)
+from chasebook.pettingzoo_env import Disc
+from chasebook.policies import PARTNER_POLICIES, partner_function
 from chasebook.render import EpisodeFrames, HumanWindow, RenderModes
 
-__all__ = ["ChaseSingleAgentEnv", "PARTNER_POLICIES", "ENV_ID"]
-
-PARTNER_POLICIES: tuple[str, ...] = ("heuristic", "random")
-"""the partner policies that can be named by a string"""
+__all__ = ["ChaseSingleAgentEnv", "CaptureAwareTimeLimit", "make_single_agent_env",
+           "PARTNER_POLICIES", "ENV_ID"]
 
 _INDEX = {"A": 0, "B": 1}
 
@@ -50,32 +61,40 @@ class ChaseSingleAgentEnv(RenderModes, gymnasium.Env):
         Task parameters; ``ChaseConfig()`` if omitted.
     learner : {"A", "B"}
         Which chaser the agent controls.
-    partner : "heuristic", "random", agent or callable
+    partner : "heuristic", "random", agent, model or callable
         The other chaser's policy: :func:`chasebook.heuristic_policy`,
         :func:`chasebook.random_policy`, an object with ``greedy(observation) -> (action,
-        value)`` (a :class:`chasebook.QAgent`, e.g. ``train(...).agents()[1]``), or a function
-        ``partner(observation, rng) -> action`` of the partner's own observation ``(4,)`` and
-        the environment's partner generator.
+        value)`` (a :class:`chasebook.QAgent`, e.g. ``train(...).agents()[1]``), an object with
+        ``predict(observation)`` (a Stable-Baselines3 model, acting deterministically on its
+        observation in ``dtype``), or a function ``partner(observation, rng) -> action`` of the
+        partner's own observation ``(4,)`` and the environment's partner generator.  The
+        partner's action is not projected: one outside the disc is an error of
+        :class:`chasebook.ChaseEnv`.
     seed : int, optional
         Seed of the environment's generators (as ``reset(seed=...)``).
     render_mode : {None, "ansi", "rgb_array", "human"}, optional
         As :class:`chasebook.pettingzoo_env.ChaseParallelEnv`.
     action_space : {"box", "disc"}
-        ``Box(-max_move, max_move, (2,), float64)`` (the default) or
+        ``Box(-max_move, max_move, (2,), dtype)`` (the default) or
         :class:`chasebook.pettingzoo_env.Disc`.
-    out_of_disc : {"error", "project"}
-        What a learner's action with ``|a| > max_move`` does: ``ValueError`` (the default), or
-        scaled onto the rim and reported in ``info["projected"]`` / ``info["projections"]``.  A
-        library that samples the Box (its corners lie outside the disc) needs ``"project"``.
+    out_of_disc : {"project", "error"}
+        What a learner's action with ``|a| > max_move`` (a corner of the Box) does: scaled
+        onto the rim and reported in ``info["projected"]`` / ``info["projections"]`` (the
+        default, so that every element of the declared Box is a valid action), or
+        ``ValueError``.  An action inside the disc is taken as it is.
+    dtype : {"float64", "float32"} or numpy dtype
+        Of the observation and action spaces and the observations (float64 by default, the
+        package's observations bit for bit; ``"float32"`` for Stable-Baselines3).  Actions of
+        either dtype are taken to float64 and the step is computed in float64.
     frame_size : int, optional
         Side of the rendered frames in pixels.
 
     Notes
     -----
     **Spaces.**  Observation: the learner's ``[prey - self, other - self]``, minimal images,
-    ``Box(-L/2, L/2, (4,), float64)``.  Action: the learner's move.  Reward: the learner's
+    ``Box(-L/2, L/2, (4,), dtype)``.  Action: the learner's move.  Reward: the learner's
     reward of §3.2 (the same as the partner's).  A capture terminates the episode; reaching
-    ``config.max_steps`` truncates it.
+    ``config.max_steps`` truncates it (a capture on the last step is a termination only).
 
     **Random streams.**  ``reset(seed=s)`` re-seeds the task's generator as
     ``np.random.default_rng(s)``, the stream of :class:`chasebook.ChaseEnv` (the same start
@@ -94,18 +113,16 @@ class ChaseSingleAgentEnv(RenderModes, gymnasium.Env):
     def __init__(self, config: ChaseConfig | None = None, *, learner: str = "A",
                  partner: Any = "heuristic", seed: int | None = None,
                  render_mode: str | None = None, action_space: str = "box",
-                 out_of_disc: str = "error", frame_size: int | None = None) -> None:
+                 out_of_disc: str = DEFAULT_OUT_OF_DISC, dtype: Any = np.float64,
+                 frame_size: int | None = None) -> None:
         if learner not in _INDEX:
             raise ValueError(f"learner must be 'A' or 'B', got {learner!r}")
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None or one of "
                              f"{self.metadata['render_modes']}, got {render_mode!r}")
-        if action_space not in ACTION_SPACES:
-            raise ValueError(f"action_space must be one of {list(ACTION_SPACES)}, "
-                             f"got {action_space!r}")
-        if out_of_disc not in OUT_OF_DISC:
-            raise ValueError(f"out_of_disc must be one of {list(OUT_OF_DISC)}, "
-                             f"got {out_of_disc!r}")
+        check_action_space(action_space)
+        check_out_of_disc(out_of_disc)
+        self.dtype = space_dtype(dtype)
         self.chase_env = ChaseEnv(config, seed=seed,
                                   render_mode="ansi" if render_mode == "ansi" else None)
         self.config = self.chase_env.config
@@ -119,9 +136,9 @@ class ChaseSingleAgentEnv(RenderModes, gymnasium.Env):
         self.partner = partner
         half = 0.5 * self.config.world_size
         m = self.config.max_move
-        self.observation_space = spaces.Box(-half, half, shape=(4,), dtype=np.float64)
-        self.action_space = (spaces.Box(-m, m, shape=(2,), dtype=np.float64)
-                             if action_space == "box" else Disc(m))
+        self.observation_space = spaces.Box(-half, half, shape=(4,), dtype=self.dtype)
+        self.action_space = (spaces.Box(-m, m, shape=(2,), dtype=self.dtype)
+                             if action_space == "box" else Disc(m, dtype=self.dtype))
         self.partner_rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
         self._np_random = self.chase_env.np_random
         self._obs: dict[str, np.ndarray] | None = None
@@ -130,22 +147,11 @@ class ChaseSingleAgentEnv(RenderModes, gymnasium.Env):
         self._window: HumanWindow | None = None
 
     def _partner_function(self, partner: Any) -> Callable[[dict[str, np.ndarray]], np.ndarray]:
-        """``observations dict -> the partner's action (2,)``."""
-        other, config = self._other, self.config
-        if isinstance(partner, str):
-            if partner == "heuristic":
-                return lambda obs: heuristic_policy(obs, config)[other]
-            if partner == "random":
-                return lambda obs: random_policy(obs, self.partner_rng, config)[other]
-            raise ValueError(f"partner must be one of {list(PARTNER_POLICIES)}, an agent with "
-                             f"greedy(obs) or a callable, got {partner!r}")
-        if callable(getattr(partner, "greedy", None)):
-            return lambda obs: partner.greedy(obs[other])[0]
-        if callable(partner):
-            return lambda obs: partner(obs[other].copy(), self.partner_rng)
-        raise TypeError(f"partner must be one of {list(PARTNER_POLICIES)}, an agent with "
-                        f"greedy(obs) (e.g. chasebook.QAgent) or a callable, "
-                        f"got {type(partner).__name__}")
+        """``observations dict -> the partner's action (2,)``
+        (:func:`chasebook.policies.partner_function`, drawing from the current
+        ``partner_rng``)."""
+        return partner_function(partner, self._other, self.config, lambda: self.partner_rng,
+                                dtype=self.dtype)
 
     # --------------------------------------------------------------------------------- API
     def reset(self, *, seed: int | None = None, options: Mapping[str, Any] | None = None
@@ -161,8 +167,8 @@ class ChaseSingleAgentEnv(RenderModes, gymnasium.Env):
         self._frames.start(self.chase_env.state())
         if self.render_mode == "human":
             self.render()
-        return obs[self._me].copy(), dict(infos[self._me], partner_action=None,
-                                          projected=False, projections=0)
+        return obs[self._me].astype(self.dtype), dict(infos[self._me], partner_action=None,
+                                                      projected=False, projections=0)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._obs is None:
@@ -180,16 +186,41 @@ class ChaseSingleAgentEnv(RenderModes, gymnasium.Env):
             self.render()
         info = dict(infos[self._me], partner_action=partner_action, projected=projected,
                     projections=self._projections)
-        return (obs[self._me].copy(), float(rewards[self._me]), bool(terms[self._me]),
-                bool(truncs[self._me]), info)
+        return (obs[self._me].astype(self.dtype), float(rewards[self._me]),
+                bool(terms[self._me]), bool(truncs[self._me]), info)
 
 
+class CaptureAwareTimeLimit(gymnasium.wrappers.TimeLimit):
+    """Gymnasium's ``TimeLimit`` at the environment's ``config.max_steps``, which never marks a
+    capture as truncated.
 
-ENV_ID = "chasebook/Chase-v0"
-"""Gymnasium id of :class:`ChaseSingleAgentEnv`, registered when this module is imported:
-``gymnasium.make("chasebook.gym_env:chasebook/Chase-v0", partner="random")`` imports it
-and makes the environment (it truncates itself at ``config.max_steps``, so no ``TimeLimit`` is
-added)"""
+    The chase truncates itself at ``config.max_steps``; this wrapper declares that cap where
+    Gymnasium's tools look for it (``env.spec.max_episode_steps``, ``isinstance(...,
+    TimeLimit)``) and truncates at the same step, except that a capture on the last step stays
+    a termination only, as in :class:`chasebook.ChaseEnv`.
+    """
 
-if ENV_ID not in gymnasium.registry:
-    gymnasium.register(ENV_ID, entry_point=ChaseSingleAgentEnv, disable_env_checker=False)
+    def __init__(self, env: ChaseSingleAgentEnv) -> None:
+        super().__init__(env, int(env.unwrapped.config.max_steps))
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        observation, reward, terminated, truncated, info = self.env.step(action)
+        self._elapsed_steps += 1
+        if self._elapsed_steps >= self._max_episode_steps and not terminated:
+            truncated = True
+        return observation, reward, terminated, truncated, info
+
+
+def make_single_agent_env(config: ChaseConfig | None = None, **options: Any
+                          ) -> CaptureAwareTimeLimit:
+    """``ChaseSingleAgentEnv(config, **options)`` inside :class:`CaptureAwareTimeLimit`: what
+    ``gymnasium.make(ENV_ID, ...)`` makes (before its checker and order enforcer).
+
+    The cap follows ``config.max_steps`` (200 by default): for another cap, pass
+    ``config=ChaseConfig(max_steps=...)``.  ``gymnasium.make``'s own ``max_episode_steps``
+    adds a second, outer ``TimeLimit``, which ends episodes earlier than the task would.
+    """
+    return CaptureAwareTimeLimit(ChaseSingleAgentEnv(config, **options))
+
+
+register_envs()

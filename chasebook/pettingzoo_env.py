@@ -8,17 +8,22 @@ utilities, ``render_mode="rgb_array"`` frames for video.
 * **Agents** ``chaser_0`` (the paper's chaser A) and ``chaser_1`` (chaser B), PettingZoo's
   ``<descriptor>_<number>`` form; :data:`CHASER_OF` maps them to ``"A"``/``"B"`` and
   :data:`PACKAGE_AGENT` to the names :class:`chasebook.ChaseEnv` uses (``chaser_A``/``chaser_B``).
-* **Observation space** ``Box(-L/2, L/2, (4,), float64)``: the minimal-image relative positions
+* **Observation space** ``Box(-L/2, L/2, (4,), dtype)``: the minimal-image relative positions
   ``[prey - self, other - self]`` of §3.1.
-* **Action space** ``Box(-max_move, max_move, (2,), float64)`` by default, a square around the
+* **Action space** ``Box(-max_move, max_move, (2,), dtype)`` by default, a square around the
   disc ``|a| <= max_move`` of §3.1, which stays the rule of the task; ``action_space="disc"``
   gives :class:`Disc` instead, whose ``sample()`` draws uniformly in the disc.
 * **An action outside the disc** (``|a| > max_move``, e.g. a corner of the Box) is handled as
-  ``out_of_disc`` says, never silently: ``"error"`` (the default, as everywhere in the package)
-  raises ``ValueError`` naming the agent; ``"project"`` scales it back onto the rim,
-  ``a * max_move / |a|``, and reports it in ``infos[agent]["projected"]`` (this step) and
-  ``infos[agent]["projections"]`` (this episode so far).  A non-finite action or one of the
-  wrong shape is always an error.
+  ``out_of_disc`` says, never silently: ``"project"`` (the default, so that every element of
+  the declared Box is a valid action) scales it back onto the rim, ``a * max_move / |a|``, and
+  reports it in ``infos[agent]["projected"]`` (this step) and ``infos[agent]["projections"]``
+  (this episode so far); ``"error"`` (the rule of :class:`chasebook.ChaseEnv` and the training
+  functions) raises ``ValueError`` naming the agent.  An action inside the disc is taken as it
+  is, bit for bit.  A non-finite action or one of the wrong shape is always an error.
+* **dtype** ``float64`` (the default) or ``float32`` (for Stable-Baselines3 and PyTorch): the
+  dtype of the observation and action spaces and of the observations handed out.  Actions of
+  either dtype are taken to float64, and the step is :class:`chasebook.ChaseEnv`'s, in float64;
+  ``state()`` and ``state_space`` stay float64 (positions, not an input of the learners).
 
 :class:`Disc` is registered with Gymnasium's ``flatten``/``unflatten``/``flatdim``/
 ``flatten_space`` (it flattens to ``Box(-r, r, (2,))``) and with the vector utilities
@@ -33,7 +38,6 @@ a continuous world. *Artificial Life and Robotics* 5, 202-206.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable, Mapping
 from copy import deepcopy
 from typing import Any
@@ -50,28 +54,27 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
     raise ImportError("chasebook.pettingzoo_env needs PettingZoo and Gymnasium: "
                       "pip install chasebook[pettingzoo]") from exc
 
-from chasebook.chase import (ACTION_TOLERANCE, AGENTS, ChaseEnv, checked_action,
-                             require_simultaneous, uniform_disc_from_uniforms, vector_norm)
+from chasebook.baselines import PARALLEL_AGENTS
+from chasebook.chase import (ACTION_TOLERANCE, AGENTS, ChaseEnv, require_simultaneous,
+                             uniform_disc_from_uniforms, vector_norm)
 from chasebook.config import ChaseConfig
+from chasebook.env_options import (ACTION_SPACES, DEFAULT_OUT_OF_DISC, DTYPES, OUT_OF_DISC,
+                                   action_in_disc, check_action_space, check_out_of_disc,
+                                   space_dtype)
 from chasebook.render import EpisodeFrames, RenderModes
 
 __all__ = ["Disc", "ChaseParallelEnv", "AGENT_NAMES", "CHASER_OF", "PACKAGE_AGENT",
-           "OUT_OF_DISC", "ACTION_SPACES", "action_in_disc"]
+           "OUT_OF_DISC", "DEFAULT_OUT_OF_DISC", "ACTION_SPACES", "DTYPES", "action_in_disc"]
 
-AGENT_NAMES: tuple[str, str] = ("chaser_0", "chaser_1")
-"""PettingZoo names of the two chasers: ``chaser_0`` is A, ``chaser_1`` is B"""
+AGENT_NAMES: tuple[str, str] = PARALLEL_AGENTS
+"""PettingZoo names of the two chasers: ``chaser_0`` is A, ``chaser_1`` is B (defined in
+:mod:`chasebook.baselines`, whose policies take these keys too)"""
 
 CHASER_OF: dict[str, str] = {"chaser_0": "A", "chaser_1": "B"}
 """which of the paper's chasers each PettingZoo agent is"""
 
 PACKAGE_AGENT: dict[str, str] = dict(zip(AGENT_NAMES, AGENTS))
 """the name of each PettingZoo agent in :class:`chasebook.ChaseEnv` (``chaser_A``/``chaser_B``)"""
-
-OUT_OF_DISC: tuple[str, ...] = ("error", "project")
-"""what an action with ``|a| > max_move`` does: raise ``ValueError``, or be scaled onto the rim"""
-
-ACTION_SPACES: tuple[str, ...] = ("box", "disc")
-"""the action spaces on offer: Gymnasium's ``Box`` around the disc, or :class:`Disc`"""
 
 
 # --------------------------------------------------------------------------------- Disc
@@ -80,7 +83,7 @@ class Disc(gymnasium.spaces.Space[np.ndarray]):
 
     ``sample()`` draws uniformly in the disc from the space's own ``np_random`` (seeded with
     :meth:`seed`), so every sample is a valid action; a ``Box`` would sample its corners too.
-    Gymnasium's flattening utilities treat it as ``Box(-radius, radius, (2,), float64)``.
+    Gymnasium's flattening utilities treat it as ``Box(-radius, radius, (2,), dtype)``.
 
     Parameters
     ----------
@@ -88,28 +91,40 @@ class Disc(gymnasium.spaces.Space[np.ndarray]):
         Radius of the disc (``max_move``), finite and positive.
     seed : int or numpy.random.Generator, optional
         Seed of the space's generator.
+    dtype : numpy.float64 or numpy.float32
+        Of the samples.  A float32 sample is the float64 one rounded, moved toward the centre by
+        an ulp or two where rounding put it outside the disc; the float64 samples are the same
+        draws as ever.
     """
 
-    def __init__(self, radius: float = 1.0, seed: int | np.random.Generator | None = None):
+    def __init__(self, radius: float = 1.0, seed: int | np.random.Generator | None = None,
+                 dtype: Any = np.float64):
         if isinstance(radius, bool) or not isinstance(radius, (int, float, np.integer,
                                                                np.floating)):
             raise TypeError(f"Disc radius must be a real number, got {type(radius).__name__}")
         if not (np.isfinite(radius) and radius > 0):
             raise ValueError(f"Disc radius must be finite and positive, got {radius!r}")
         self.radius = float(radius)
-        super().__init__(shape=(2,), dtype=np.float64, seed=seed)
+        super().__init__(shape=(2,), dtype=space_dtype(dtype), seed=seed)
 
     @property
     def is_np_flattenable(self) -> bool:
-        """Flattens to ``Box(-radius, radius, (2,), float64)`` (registered below)."""
+        """Flattens to ``Box(-radius, radius, (2,), dtype)`` (registered below)."""
         return True
 
     def sample(self, mask: Any = None, probability: Any = None) -> np.ndarray:
-        """A point uniform in the disc, float64 ``(2,)``; masks are not supported."""
+        """A point uniform in the disc, ``(2,)`` of the space's dtype; masks are not
+        supported."""
         if mask is not None or probability is not None:
             raise ValueError("Disc.sample() does not support masks or probabilities")
         u = self.np_random.random(2)
-        return uniform_disc_from_uniforms(u[0], u[1], self.radius)
+        a = uniform_disc_from_uniforms(u[0], u[1], self.radius)
+        if self.dtype == np.float64:
+            return a
+        a = a.astype(self.dtype)
+        while float(vector_norm(a.astype(np.float64))) > self.radius + ACTION_TOLERANCE:
+            a = np.nextafter(a, np.zeros_like(a))        # rounded outside: one ulp inward
+        return a
 
     def contains(self, x: Any) -> bool:
         """Whether ``x`` is an action of the disc: an array or sequence of shape ``(2,)`` of
@@ -124,37 +139,40 @@ class Disc(gymnasium.spaces.Space[np.ndarray]):
         return True
 
     def __repr__(self) -> str:
-        return f"Disc(radius={self.radius})"
+        if self.dtype == np.float64:
+            return f"Disc(radius={self.radius})"
+        return f"Disc(radius={self.radius}, dtype={self.dtype.name})"
 
     def __eq__(self, other: Any) -> bool:
-        return isinstance(other, Disc) and other.radius == self.radius
+        return (isinstance(other, Disc) and other.radius == self.radius
+                and other.dtype == self.dtype)
 
     def __hash__(self) -> int:
-        return hash(("Disc", self.radius))
+        return hash(("Disc", self.radius, self.dtype.name))
 
     def to_jsonable(self, sample_n: Any) -> list[list[float]]:
         return [np.asarray(sample, dtype=np.float64).tolist() for sample in sample_n]
 
     def from_jsonable(self, sample_n: list[Any]) -> list[np.ndarray]:
-        return [np.asarray(sample, dtype=np.float64) for sample in sample_n]
+        return [np.asarray(sample, dtype=self.dtype) for sample in sample_n]
 
     @property
     def low(self) -> np.ndarray:
         """Lower corner ``(-radius, -radius)`` of the bounding square (what wrappers that clip
         to ``low``/``high``, such as SuperSuit's ``clip_actions_v0``, read)."""
-        return np.full(2, -self.radius)
+        return np.full(2, -self.radius, dtype=self.dtype)
 
     @property
     def high(self) -> np.ndarray:
         """Upper corner ``(radius, radius)`` of the bounding square."""
-        return np.full(2, self.radius)
+        return np.full(2, self.radius, dtype=self.dtype)
 
     def as_box(self) -> spaces.Box:
-        """The bounding ``Box(-radius, radius, (2,), float64)`` (what it flattens to)."""
-        return spaces.Box(-self.radius, self.radius, shape=(2,), dtype=np.float64)
+        """The bounding ``Box(-radius, radius, (2,), dtype)`` (what it flattens to)."""
+        return spaces.Box(-self.radius, self.radius, shape=(2,), dtype=self.dtype)
 
 
-# Gymnasium's flattening utilities: a Disc is a 2-vector of float64, bounded by its radius
+# Gymnasium's flattening utilities: a Disc is a 2-vector of its dtype, bounded by its radius
 @space_utils.flatdim.register(Disc)
 def _flatdim_disc(space: Disc) -> int:
     return 2
@@ -162,12 +180,12 @@ def _flatdim_disc(space: Disc) -> int:
 
 @space_utils.flatten.register(Disc)
 def _flatten_disc(space: Disc, x: Any) -> np.ndarray:
-    return np.asarray(x, dtype=np.float64).flatten()
+    return np.asarray(x, dtype=space.dtype).flatten()
 
 
 @space_utils.unflatten.register(Disc)
 def _unflatten_disc(space: Disc, x: Any) -> np.ndarray:
-    return np.asarray(x, dtype=np.float64).reshape(2)
+    return np.asarray(x, dtype=space.dtype).reshape(2)
 
 
 @space_utils.flatten_space.register(Disc)
@@ -177,14 +195,15 @@ def _flatten_space_disc(space: Disc) -> spaces.Box:
 
 @space_utils.is_space_dtype_shape_equiv.register(Disc)
 def _equiv_disc(space_1: Disc, space_2: Any) -> bool:
-    return isinstance(space_2, Disc) and space_1.shape == space_2.shape
+    return (isinstance(space_2, Disc) and space_1.shape == space_2.shape
+            and space_1.dtype == space_2.dtype)
 
 
 # Gymnasium's vector utilities (used by SuperSuit's vector environments): a batch of n discs
-# is stored as an (n, 2) float64 array
+# is stored as an (n, 2) array of the space's dtype
 @vector_utils.batch_space.register(Disc)
 def _batch_space_disc(space: Disc, n: int = 1) -> spaces.Box:
-    return spaces.Box(-space.radius, space.radius, shape=(n, 2), dtype=np.float64,
+    return spaces.Box(-space.radius, space.radius, shape=(n, 2), dtype=space.dtype,
                       seed=deepcopy(space.np_random))
 
 
@@ -198,51 +217,12 @@ def _iterate_disc(space: Disc, items: Any) -> Iterable[Any]:
 
 @vector_utils.concatenate.register(Disc)
 def _concatenate_disc(space: Disc, items: Iterable[Any], out: np.ndarray) -> np.ndarray:
-    return np.stack([np.asarray(item, dtype=np.float64) for item in items], axis=0, out=out)
+    return np.stack([np.asarray(item, dtype=space.dtype) for item in items], axis=0, out=out)
 
 
 @vector_utils.create_empty_array.register(Disc)
 def _create_empty_array_disc(space: Disc, n: int = 1, fn: Any = np.zeros) -> np.ndarray:
-    return fn((n, 2), dtype=np.float64)
-
-
-# ------------------------------------------------------------------------------ actions
-def action_in_disc(action: Any, agent: str, max_move: float, out_of_disc: str
-                   ) -> tuple[np.ndarray, bool]:
-    """Check one action and apply the ``out_of_disc`` rule.
-
-    Parameters
-    ----------
-    action : array_like (2,)
-    agent : str
-        Named in error messages.
-    max_move : float
-        Radius of the disc of allowed actions.
-    out_of_disc : {"error", "project"}
-
-    Returns
-    -------
-    (action, projected) : (numpy.ndarray (2,) float64, bool)
-        The action to take (a fresh array) and whether it was projected onto the rim.
-
-    Raises
-    ------
-    ValueError
-        Not an array of shape ``(2,)`` of real numbers (bools, strings, complex numbers and
-        other objects are refused, as by :func:`chasebook.chase.real_array`), not finite, or
-        ``|a| > max_move`` under ``"error"``.
-    """
-    a, length = checked_action(action, agent)          # a fresh copy, and |a|
-    if length <= max_move + ACTION_TOLERANCE:
-        return a, False
-    if out_of_disc == "error":
-        raise ValueError(f"action for {agent} has length |a| = {math.hypot(*a):.12g} > "
-                         f"max_move = {max_move:g} (§3.1: |a| <= 1); pass "
-                         f"out_of_disc='project' to scale such actions onto the rim instead")
-    if not math.isfinite(length):            # scale first, so that the direction survives
-        a = a / np.max(np.abs(a))
-        length = float(vector_norm(a))
-    return a * (max_move / length), True
+    return fn((n, 2), dtype=space.dtype)
 
 
 # -------------------------------------------------------------------------- environment
@@ -261,9 +241,12 @@ class ChaseParallelEnv(RenderModes, ParallelEnv):
         ``"human"``: the frame is shown in a matplotlib window after every reset and step.
     action_space : {"box", "disc"}
         ``Box(-max_move, max_move, (2,))`` (the default) or :class:`Disc`.
-    out_of_disc : {"error", "project"}
-        What an action with ``|a| > max_move`` does (see the module notes); ``"error"`` by
-        default.
+    out_of_disc : {"project", "error"}
+        What an action with ``|a| > max_move`` does (see the module notes): projected onto the
+        rim and reported in the infos (the default), or ``ValueError``.
+    dtype : {"float64", "float32"} or numpy dtype
+        Of the observation and action spaces and the observations (float64 by default;
+        ``"float32"`` for Stable-Baselines3).  The step is computed in float64 either way.
     frame_size : int
         Side of the rendered frames in pixels.
 
@@ -275,7 +258,9 @@ class ChaseParallelEnv(RenderModes, ParallelEnv):
     when an episode ends, as PettingZoo expects.  ``reset(options=...)`` forwards only the
     ``"positions"`` key and ignores any other (PettingZoo's API test passes arbitrary options);
     :class:`ChaseEnv` itself rejects unknown keys.  Infos carry the keys of :class:`ChaseEnv`'s
-    infos plus ``projected`` and ``projections``.
+    infos plus ``projected`` and ``projections``.  The policies of :mod:`chasebook.baselines`
+    take this environment's observations dict as it is (``heuristic_policy(obs, config)``
+    returns actions keyed ``chaser_0``/``chaser_1``).
     """
 
     metadata = {"name": "chase_v1", "render_modes": ["ansi", "rgb_array", "human"],
@@ -283,16 +268,14 @@ class ChaseParallelEnv(RenderModes, ParallelEnv):
 
     def __init__(self, config: ChaseConfig | None = None, seed: Any = None,
                  render_mode: str | None = None, *, action_space: str = "box",
-                 out_of_disc: str = "error", frame_size: int | None = None) -> None:
+                 out_of_disc: str = DEFAULT_OUT_OF_DISC, dtype: Any = np.float64,
+                 frame_size: int | None = None) -> None:
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None or one of "
                              f"{self.metadata['render_modes']}, got {render_mode!r}")
-        if action_space not in ACTION_SPACES:
-            raise ValueError(f"action_space must be one of {list(ACTION_SPACES)}, "
-                             f"got {action_space!r}")
-        if out_of_disc not in OUT_OF_DISC:
-            raise ValueError(f"out_of_disc must be one of {list(OUT_OF_DISC)}, "
-                             f"got {out_of_disc!r}")
+        check_action_space(action_space)
+        check_out_of_disc(out_of_disc)
+        self.dtype = space_dtype(dtype)
         self.chase_env = ChaseEnv(config, seed=seed,
                                   render_mode="ansi" if render_mode == "ansi" else None)
         self.config = self.chase_env.config
@@ -304,12 +287,12 @@ class ChaseParallelEnv(RenderModes, ParallelEnv):
         half = 0.5 * self.config.world_size
         m = self.config.max_move
         self.observation_spaces = {
-            agent: spaces.Box(-half, half, shape=(4,), dtype=np.float64) for agent in AGENT_NAMES}
+            agent: spaces.Box(-half, half, shape=(4,), dtype=self.dtype) for agent in AGENT_NAMES}
         if action_space == "box":
-            self.action_spaces = {agent: spaces.Box(-m, m, shape=(2,), dtype=np.float64)
+            self.action_spaces = {agent: spaces.Box(-m, m, shape=(2,), dtype=self.dtype)
                                   for agent in AGENT_NAMES}
         else:
-            self.action_spaces = {agent: Disc(m) for agent in AGENT_NAMES}
+            self.action_spaces = {agent: Disc(m, dtype=self.dtype) for agent in AGENT_NAMES}
         self.state_space = spaces.Box(0.0, self.config.world_size, shape=(3, 2),
                                       dtype=np.float64)
         self._frames = EpisodeFrames(self.config, frame_size)
@@ -339,7 +322,7 @@ class ChaseParallelEnv(RenderModes, ParallelEnv):
                      for agent in AGENT_NAMES}
         if self.render_mode == "human":
             self.render()
-        return self._renamed(obs), out_infos
+        return self._observations(obs), out_infos
 
     def step(self, actions: Mapping[str, Any]):
         if not isinstance(actions, Mapping):
@@ -367,9 +350,12 @@ class ChaseParallelEnv(RenderModes, ParallelEnv):
                      for agent in AGENT_NAMES}
         if self.render_mode == "human":
             self.render()
-        return (self._renamed(obs), self._renamed(rewards), self._renamed(terminations),
+        return (self._observations(obs), self._renamed(rewards), self._renamed(terminations),
                 self._renamed(truncations), out_infos)
 
+    def _observations(self, obs: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """The package's float64 observations, renamed and in the spaces' dtype (copies)."""
+        return {agent: obs[PACKAGE_AGENT[agent]].astype(self.dtype) for agent in AGENT_NAMES}
 
     @staticmethod
     def _renamed(values: Mapping[str, Any]) -> dict[str, Any]:

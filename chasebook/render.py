@@ -16,8 +16,11 @@ matplotlib is imported inside the functions that draw, so importing the environm
 nothing until a frame is asked for.
 
 :func:`record_episode` plays one episode and writes it as an animated GIF (matplotlib's
-``PillowWriter``) or MP4 (``FFMpegWriter``, when ``ffmpeg`` is installed); :func:`write_video`
-writes frames a user collected.
+``PillowWriter``) or MP4 (``FFMpegWriter``, when ``ffmpeg`` is installed): both chasers by one
+policy (a baseline, two trained agents, one shared model such as a Stable-Baselines3 model
+trained through SuperSuit), or one chaser by a model trained in the single-agent view and its
+partner, with the views' options (``out_of_disc``, ``dtype``); :func:`write_video` writes
+frames a user collected.
 
 References
 ----------
@@ -28,15 +31,16 @@ a continuous world. *Artificial Life and Robotics* 5, 202-206.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
 
-from chasebook.baselines import heuristic_policy, random_policy
 from chasebook.chase import AGENTS, CHASER_A, CHASER_B, PREY, ChaseEnv, minimal_image
 from chasebook.config import ChaseConfig
+from chasebook.env_options import DEFAULT_OUT_OF_DISC, check_out_of_disc, space_dtype
+from chasebook.policies import episode_actor
 
 __all__ = [
     "FRAME_SIZE", "FRAME_DPI", "BACKGROUND_COLOR", "ZONE_COLOR", "ZONE_EDGE_COLOR",
@@ -490,45 +494,38 @@ class Recording(NamedTuple):
     """whether it ended in a capture"""
     tracks: np.ndarray
     """positions ``(steps + 1, 3, 2)`` of ``[prey, A, B]`` at every step"""
-
-
-def _policy_function(policy: Any, config: ChaseConfig, rng: np.random.Generator
-                     ) -> Callable[[Mapping[str, np.ndarray]], dict[str, np.ndarray]]:
-    """``observations dict -> actions dict`` for a named baseline, two agents or a callable."""
-    if isinstance(policy, str):
-        if policy == "heuristic":
-            return lambda obs: heuristic_policy(obs, config)
-        if policy == "random":
-            return lambda obs: random_policy(obs, rng, config)
-        raise ValueError(f"policy must be 'heuristic', 'random', a pair of agents with "
-                         f"greedy(obs) or a callable, got {policy!r}")
-    if isinstance(policy, Sequence) and len(policy) == 2 and all(
-            callable(getattr(agent, "greedy", None)) for agent in policy):
-        return lambda obs: {name: np.asarray(agent.greedy(obs[name])[0], dtype=np.float64)
-                            for name, agent in zip(AGENTS, policy)}
-    if callable(policy):
-        return policy
-    raise TypeError(f"policy must be 'heuristic', 'random', a pair of agents with greedy(obs) "
-                    f"(e.g. chasebook.QAgent) or a callable, got {type(policy).__name__}")
+    projections: int = 0
+    """actions projected onto the rim of the disc (``out_of_disc="project"``), both chasers'"""
 
 
 def record_episode(path: str | os.PathLike, policy: Any = "heuristic",
                    config: ChaseConfig | None = None, *, seed: int = 0,
                    max_steps: int | None = None, fps: float = 10.0, size: int = FRAME_SIZE,
-                   trail: int = TRAIL_STEPS) -> Recording:
+                   trail: int = TRAIL_STEPS, learner: str | None = None,
+                   partner: Any = "heuristic", out_of_disc: str = DEFAULT_OUT_OF_DISC,
+                   dtype: Any = np.float64, deterministic: bool = True) -> Recording:
     """Play one episode of :class:`chasebook.ChaseEnv` and write it as a GIF or MP4.
 
     Parameters
     ----------
     path : str or path-like
         ``.gif`` or ``.mp4`` (the latter needs ``ffmpeg``, see :func:`write_video`).
-    policy : "heuristic", "random", (agent_A, agent_B) or callable
-        The chasers: a baseline of :mod:`chasebook.baselines`, two trained agents (e.g. the
-        :class:`chasebook.QAgent` pair of ``train(...).agents()``, acting greedily), or a function
-        ``observations dict -> actions dict`` keyed by ``chasebook.AGENTS``.
+    policy : "heuristic", "random", pair, model or callable
+        With ``learner=None`` (the default) the policy acts for both chasers: a baseline of
+        :mod:`chasebook.baselines`, two trained agents (e.g. the :class:`chasebook.QAgent` pair
+        of ``train(...).agents()``, acting greedily) or two models with ``predict``, one model
+        with ``predict(observations)`` shared by both chasers (a Stable-Baselines3 model trained
+        on :func:`chasebook.sb3_support.shared_policy_vec_env`: fed the rows ``(2, 4)``, A's
+        then B's), or a function ``observations dict -> actions dict`` keyed by
+        ``chasebook.AGENTS``.  With ``learner="A"`` or ``"B"`` it acts for that chaser only,
+        as in :class:`chasebook.gym_env.ChaseSingleAgentEnv`: a model with ``predict`` (SB3's
+        returns ``(action, state)``), an agent with ``greedy``, a baseline's row, or a function
+        ``observation (4,) -> action``.  See :mod:`chasebook.policies`.
     config : ChaseConfig, optional
     seed : int
-        Seed of the environment (and of the random policy, from a second stream).
+        Seed of the environment (and of the random policy, from a second stream; with
+        ``learner``, the partner draws from the partner stream of
+        ``ChaseSingleAgentEnv(seed=seed)``, so the recording is that environment's episode).
     max_steps : int, optional
         Stop the recording after this many steps (the episode may go on to ``config.max_steps``).
     fps : float
@@ -537,13 +534,30 @@ def record_episode(path: str | os.PathLike, policy: Any = "heuristic",
         Side of the frames in pixels.
     trail : int
         Steps of recent movement drawn behind each agent (0 for none).
+    learner : {None, "A", "B"}
+        ``None``: the policy acts for both chasers; ``"A"``/``"B"``: for that chaser, the other
+        following ``partner``.
+    partner : "heuristic", "random", agent, model or callable
+        The other chaser when ``learner`` is given, as the single-agent view's ``partner``.
+    out_of_disc : {"project", "error"}
+        What a policy's action outside the disc does, as in the views (the partner's is not
+        projected, as in the single-agent view): projected onto the rim and counted in
+        :attr:`Recording.projections` (the default: a model trained on the views' Box acts in
+        it), or ``ValueError``.
+    dtype : {"float64", "float32"} or numpy dtype
+        The observations a ``predict`` model is fed (the ``dtype`` of the view it was trained
+        in); the other policies get float64.
+    deterministic : bool
+        Passed to ``predict`` where it takes it (SB3's models: the mean action, not a sample).
 
     Returns
     -------
     Recording
-        ``(path, steps, captured, tracks)``; the video has ``steps + 1`` frames.
+        ``(path, steps, captured, tracks, projections)``; the video has ``steps + 1`` frames.
     """
     config = ChaseConfig() if config is None else config
+    check_out_of_disc(out_of_disc)
+    dtype = space_dtype(dtype)
     if max_steps is not None and (isinstance(max_steps, bool) or not isinstance(
             max_steps, (int, np.integer)) or max_steps < 1):
         raise ValueError(f"max_steps must be a positive integer or None, got {max_steps!r}")
@@ -553,19 +567,23 @@ def record_episode(path: str | os.PathLike, policy: Any = "heuristic",
     if not video_writer_available(path):
         raise RuntimeError(f"writing {str(path)!r} needs ffmpeg, which matplotlib cannot find; "
                            f"install ffmpeg or write a .gif instead")
-    act = _policy_function(policy, config, np.random.default_rng([seed, 2]))
+    act = episode_actor(policy, config, seed, learner=learner, partner=partner,
+                        out_of_disc=out_of_disc, dtype=dtype, deterministic=deterministic)
     env = ChaseEnv(config, seed=seed)
     obs, _ = env.reset(seed=seed)
     episode = EpisodeFrames(config, size, trail)
     episode.start(env.state())
     limit = config.max_steps if max_steps is None else min(max_steps, config.max_steps)
+    projections = 0
     try:
         frames = [episode.frame()]
         while env.steps < limit and not env.done:
-            obs, _, terms, _, _ = env.step(act(obs))
+            actions, projected = act(obs)
+            projections += projected
+            obs, _, terms, _, _ = env.step(actions)
             episode.add(env.state(), terms[AGENTS[0]])
             frames.append(episode.frame())
     finally:
         episode.close()
     written = write_video(frames, path, fps=fps)
-    return Recording(written, env.steps, episode.captured, np.array(episode.track))
+    return Recording(written, env.steps, episode.captured, np.array(episode.track), projections)

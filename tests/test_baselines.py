@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from chasebook.baselines import HEURISTIC_NEAR, heuristic_policy, random_policy
+from chasebook.baselines import HEURISTIC_NEAR, PARALLEL_AGENTS, heuristic_policy, random_policy
 from chasebook.chase import (AGENTS, CASE_1, ChaseEnv, distances, observations, reward_case,
                              vector_norm)
 from chasebook.config import ChaseConfig
@@ -122,3 +122,36 @@ def test_heuristic_beats_random():
     assert heuristic.mean() < 0.5 * random.mean()
     assert np.all(heuristic < 200)                                  # the heuristic always captures
     assert heuristic.mean() < 20
+
+
+def test_policies_take_the_pettingzoo_names_and_answer_in_them():
+    """The PettingZoo view's observations dict (chaser_0 = A, chaser_1 = B) gives the same
+    actions, keyed the same way; the random policy makes the same draws."""
+    positions = np.random.default_rng(5).random((20, 3, 2)) * L
+    for obs in observations(positions, L):
+        package = heuristic_policy(as_dict(obs), CONFIG)
+        parallel = heuristic_policy({"chaser_0": obs[0], "chaser_1": obs[1]}, CONFIG)
+        assert list(parallel) == list(PARALLEL_AGENTS) == ["chaser_0", "chaser_1"]
+        for name, agent in zip(PARALLEL_AGENTS, AGENTS):
+            assert np.array_equal(parallel[name], package[agent])
+        drawn = random_policy({"chaser_1": obs[1], "chaser_0": obs[0]},
+                              np.random.default_rng(1), CONFIG)
+        expected = random_policy(as_dict(obs), np.random.default_rng(1), CONFIG)
+        for name, agent in zip(PARALLEL_AGENTS, AGENTS):
+            assert np.array_equal(drawn[name], expected[agent])
+
+
+def test_a_dict_must_name_one_pair_of_chasers():
+    with pytest.raises(ValueError, match=r"chaser_A.*chaser_B.*chaser_0.*chaser_1"):
+        heuristic_policy({"chaser_0": np.zeros(4)}, CONFIG)
+    with pytest.raises(ValueError, match="ambiguous"):
+        heuristic_policy({name: np.zeros(4) for name in AGENTS + PARALLEL_AGENTS}, CONFIG)
+    with pytest.raises(ValueError, match=r"shape \(4,\)"):
+        heuristic_policy({"chaser_0": np.zeros(3), "chaser_1": np.zeros(3)}, CONFIG)
+
+
+def test_the_pettingzoo_view_uses_these_names():
+    pytest.importorskip("pettingzoo")
+    from chasebook.pettingzoo_env import AGENT_NAMES
+
+    assert AGENT_NAMES is PARALLEL_AGENTS

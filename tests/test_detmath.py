@@ -196,7 +196,7 @@ def test_recorded_source_digests_are_current():
 CORE = ("config", "mesh", "detmath", "ngnet", "chase", "argmax", "baselines", "qlearning",
         "rollout", "training", "evaluation", "engine", "tabular", "grid_pursuit",
         "pettingzoo_env", "gym_env", "_numba_math", "_numba_search", "_numba_update",
-        "_numba_world", "situations", "experiments", "diagnostics")
+        "_numba_world", "situations", "experiments", "diagnostics", "env_options", "policies")
 """the modules whose floating-point values reach a trajectory, an evaluation or a reported
 direction"""
 

@@ -1,9 +1,16 @@
-"""The single-agent Gymnasium view of the chase: Gymnasium's env checker, the partner policies,
-the random streams and the out-of-disc options (optional extra ``chasebook[pettingzoo]``)."""
+"""The single-agent Gymnasium view of the chase: Gymnasium's env checker (and SB3's, where it is
+installed) on the defaults, the registered id and its episode cap, the dtype option, the partner
+policies, the random streams and the out-of-disc options (optional extra
+``chasebook[pettingzoo]``)."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
+import tomllib
 import warnings
+from importlib.metadata import entry_points
+from pathlib import Path
 
 import matplotlib
 
@@ -11,6 +18,8 @@ matplotlib.use("Agg")
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
 
 gymnasium = pytest.importorskip("gymnasium", reason="needs the pettingzoo extra: "
                                 "pip install chasebook[pettingzoo]")
@@ -24,9 +33,11 @@ from chasebook.chase import ChaseEnv  # noqa: E402
 from chasebook.config import ChaseConfig  # noqa: E402
 from chasebook.pettingzoo_env import Disc  # noqa: E402
 from chasebook.qlearning import QAgent  # noqa: E402
-from chasebook.gym_env import ENV_ID, ChaseSingleAgentEnv  # noqa: E402
+from chasebook.gym_env import (ENV_ID, CaptureAwareTimeLimit, ChaseSingleAgentEnv,  # noqa: E402
+                               make_single_agent_env)
 
 SHORT = ChaseConfig(max_steps=60)
+ROOT = Path(__file__).resolve().parent.parent
 
 
 @pytest.fixture
@@ -37,9 +48,11 @@ def no_pause(monkeypatch):
 
 
 @pytest.mark.parametrize("kwargs", [
-    dict(out_of_disc="project"),
+    dict(),                                             # the defaults
+    dict(dtype="float32"),
     dict(action_space="disc"),
-    dict(learner="B", partner="random", out_of_disc="project"),
+    dict(action_space="disc", dtype=np.float32, out_of_disc="error"),
+    dict(learner="B", partner="random"),
 ])
 def test_check_env_passes_with_every_render_mode(kwargs, no_pause):
     # made through the registry so that check_env also builds it in every render mode
@@ -55,8 +68,169 @@ def test_check_env_passes_with_every_render_mode(kwargs, no_pause):
 
 @pytest.mark.filterwarnings("ignore:.*environment not having a spec")
 def test_check_env_on_a_directly_built_env():
-    check_env(ChaseSingleAgentEnv(SHORT, out_of_disc="project", render_mode="rgb_array"),
-              skip_render_check=False)
+    check_env(ChaseSingleAgentEnv(SHORT, render_mode="rgb_array"), skip_render_check=False)
+
+
+def test_check_env_on_the_default_registered_env():
+    env = gymnasium.make(ENV_ID)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped)
+    assert not [str(w.message) for w in caught if "WARN" in str(w.message)]
+    env.close()
+
+
+@pytest.mark.parametrize("dtype", [None, "float32"])
+def test_stable_baselines3_check_env_passes_on_the_defaults(dtype):
+    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker",
+                                      reason="needs the drl extra: pip install chasebook[drl]")
+    options = {} if dtype is None else {"dtype": dtype}
+    env = gymnasium.make(ENV_ID, **options)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        sb3_checker.check_env(env)
+        sb3_checker.check_env(env.unwrapped)
+    messages = {str(w.message) for w in caught}
+    # float64 (the package's numbers bit for bit) draws SB3's one recommendation; float32 none
+    expected = (set() if dtype == "float32" else
+                {"Your action space has dtype float64, we recommend using np.float32 to avoid "
+                 "cast errors."})
+    assert messages == expected
+    env.close()
+
+
+# ------------------------------------------------------------------ the defaults and the Box
+BOX_ELEMENTS = st.tuples(st.floats(-1.0, 1.0, width=64), st.floats(-1.0, 1.0, width=64))
+
+
+@settings(max_examples=200, deadline=None)
+@given(BOX_ELEMENTS, st.sampled_from([np.float64, np.float32]))
+def test_every_element_of_the_declared_box_is_a_valid_action(a, dtype):
+    env = ChaseSingleAgentEnv(SHORT, dtype=dtype)
+    action = np.array(a, dtype=dtype)
+    assert env.action_space.contains(action)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(action)
+    length = float(np.hypot(*action.astype(np.float64)))
+    assert info["projected"] is (length > 1.0 + 1e-9)
+    assert info["projections"] == int(info["projected"])
+
+
+def test_the_defaults_project_and_report_the_corners():
+    env = ChaseSingleAgentEnv(SHORT)
+    assert env.out_of_disc == "project" and env.dtype == np.float64
+    env.reset(seed=3)
+    corners = [[1.0, 1.0], [-1.0, 1.0], [1.0, -1.0], [-1.0, -1.0]]
+    for k, corner in enumerate(corners, 1):
+        info = env.step(np.array(corner))[4]
+        assert info["projected"] is True and info["projections"] == k
+    env.action_space.seed(0)
+    projected = 0
+    env.reset(seed=4)
+    for _ in range(SHORT.max_steps):
+        *_, terminated, truncated, info = env.step(env.action_space.sample())
+        projected += info["projected"]
+        if terminated or truncated:
+            break
+    assert info["projections"] == projected > 0
+
+
+# ------------------------------------------------------------------- registry and the cap
+def test_the_registered_id_declares_the_episode_cap():
+    env = gymnasium.make(ENV_ID)
+    assert env.spec.max_episode_steps == ChaseConfig().max_steps == 200
+    assert isinstance(env.env.env, CaptureAwareTimeLimit)
+    assert isinstance(env.env.env, gymnasium.wrappers.TimeLimit)
+    short = gymnasium.make(ENV_ID, config=SHORT)
+    assert short.spec.max_episode_steps == SHORT.max_steps
+    # a random learner beside a random partner rarely captures: the cap truncates the episode
+    short.reset(seed=2)
+    short.action_space.seed(2)
+    steps, terminated, truncated = 0, False, False
+    while not (terminated or truncated):
+        _, _, terminated, truncated, _ = short.step(short.action_space.sample())
+        steps += 1
+    assert (steps, terminated, truncated) == (SHORT.max_steps, False, True)
+    assert gymnasium.spec(ENV_ID).max_episode_steps is None   # the cap follows the config
+
+
+def test_a_capture_on_the_last_step_is_not_a_truncation():
+    # capture zone covering the small torus, one step per episode: most episodes capture
+    config = ChaseConfig(world_size=3.0, capture_radius=2.2, case1_symmetric=True,
+                         case1_angle=np.pi, max_steps=1)
+    outcomes = set()
+    for seed in range(20):
+        env = make_single_agent_env(config, partner="heuristic")
+        env.reset(seed=seed)
+        _, _, terminated, truncated, _ = env.step(np.zeros(2))
+        outcomes.add((terminated, truncated))
+        bare = ChaseSingleAgentEnv(config, partner="heuristic")
+        bare.reset(seed=seed)
+        assert bare.step(np.zeros(2))[2:4] == (terminated, truncated)
+    assert outcomes == {(True, False), (False, True)}
+
+
+def test_gymnasium_make_works_in_a_fresh_interpreter():
+    code = ("import gymnasium\n"
+            "env = gymnasium.make('chasebook.gym_env:chasebook/Chase-v0')\n"
+            "assert env.spec.max_episode_steps == 200\n"
+            "import chasebook.gym_env\n"
+            "gymnasium.make('chasebook/Chase-v0', dtype='float32').reset(seed=0)\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+
+
+def test_the_gymnasium_entry_point_registers_the_id():
+    """What Gymnasium 0.26-0.29's load_plugin_envs does with the entry point (Gymnasium 1.x
+    no longer reads it): the name is a namespace, the value a function that registers."""
+    declared = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    value = declared["project"]["entry-points"]["gymnasium.envs"]["chasebook"]
+    assert value == "chasebook.env_options:register_envs"
+    installed = {ep.name: ep for ep in entry_points(group="gymnasium.envs")}
+    if "chasebook" not in installed:
+        pytest.skip("the installed metadata predates the entry point: pip install -e .")
+    assert installed["chasebook"].value == value
+    code = ("from importlib.metadata import entry_points\n"
+            "import gymnasium\n"
+            "(ep,) = [e for e in entry_points(group='gymnasium.envs') if e.name == 'chasebook']\n"
+            "ep.load()()\n"
+            "import sys\n"
+            "assert 'chasebook.gym_env' not in sys.modules\n"
+            "env = gymnasium.make('chasebook/Chase-v0')\n"
+            "assert env.spec.max_episode_steps == 200\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+
+
+# -------------------------------------------------------------------------------- dtype
+def test_float32_spaces_and_float64_steps():
+    single = ChaseSingleAgentEnv(SHORT, dtype="float32")
+    double = ChaseSingleAgentEnv(SHORT)
+    assert single.observation_space.dtype == single.action_space.dtype == np.float32
+    assert double.observation_space.dtype == double.action_space.dtype == np.float64
+    obs32, _ = single.reset(seed=6)
+    obs64, _ = double.reset(seed=6)
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        assert obs32.dtype == np.float32 and single.observation_space.contains(obs32)
+        np.testing.assert_array_equal(obs32, obs64.astype(np.float32))
+        action = rng.uniform(-1, 1, 2).astype(np.float32)
+        obs32, r32, t32, tr32, info32 = single.step(action)
+        # the same action, widened: the same float64 step, bit for bit
+        obs64, r64, t64, tr64, info64 = double.step(action.astype(np.float64))
+        np.testing.assert_array_equal(single.state(), double.state())
+        assert (r32, t32, tr32) == (r64, t64, tr64)
+        assert info32["projected"] == info64["projected"]
+        if t32 or tr32:
+            break
+
+
+@pytest.mark.parametrize("dtype", ["float16", np.int64, "double precision", None])
+def test_other_dtypes_are_refused(dtype):
+    with pytest.raises(ValueError, match="dtype must be one of"):
+        ChaseSingleAgentEnv(SHORT, dtype=dtype)
 
 
 @pytest.mark.parametrize("action_space", ["box", "disc"])
@@ -114,6 +288,27 @@ def test_trained_agent_as_partner_acts_greedily():
     np.testing.assert_array_equal(info["partner_action"], agent.greedy(partner_obs)[0])
 
 
+def test_a_model_with_predict_as_partner():
+    class Model:                       # Stable-Baselines3's signature: (action, state)
+        def __init__(self):
+            self.seen = []
+
+        def predict(self, observation, state=None, episode_start=None, deterministic=False):
+            self.seen.append((observation.copy(), deterministic))
+            return np.array([0.25, -0.5], dtype=np.float32), None
+
+    model = Model()
+    env = ChaseSingleAgentEnv(SHORT, learner="A", partner=model, dtype="float32")
+    env.reset(seed=1)
+    reference = ChaseEnv(SHORT, seed=1).reset(seed=1)[0]
+    info = env.step(np.zeros(2, dtype=np.float32))[4]
+    observation, deterministic = model.seen[0]
+    assert observation.dtype == np.float32 and deterministic is True
+    np.testing.assert_array_equal(observation, reference["chaser_B"].astype(np.float32))
+    np.testing.assert_array_equal(info["partner_action"], [0.25, -0.5])
+    assert info["partner_action"].dtype == np.float64
+
+
 def test_callable_partner_gets_its_observation_and_the_partner_generator():
     seen = []
 
@@ -131,14 +326,14 @@ def test_callable_partner_gets_its_observation_and_the_partner_generator():
 
 
 def test_out_of_disc_options():
-    strict = ChaseSingleAgentEnv(SHORT)
+    strict = ChaseSingleAgentEnv(SHORT, out_of_disc="error")
     strict.reset(seed=0)
     with pytest.raises(ValueError, match=r"learner \(chaser A\).*out_of_disc='project'"):
         strict.step(np.array([1.0, 1.0]))
     with pytest.raises(ValueError, match="finite"):
         strict.step(np.array([np.nan, 0.0]))
-    projecting = ChaseSingleAgentEnv(SHORT, out_of_disc="project")
-    reference = ChaseSingleAgentEnv(SHORT)
+    projecting = ChaseSingleAgentEnv(SHORT)                  # the default
+    reference = ChaseSingleAgentEnv(SHORT, out_of_disc="error")
     projecting.reset(seed=0)
     reference.reset(seed=0)
     obs, _, _, _, info = projecting.step(np.array([-2.0, 0.0]))

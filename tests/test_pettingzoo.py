@@ -1,5 +1,6 @@
-"""The chase environment against PettingZoo's own API checks, Gymnasium's space utilities and
-SuperSuit's wrappers and vector environments (optional extra ``chasebook[pettingzoo]``)."""
+"""The chase environment against PettingZoo's own API checks (on the defaults too), Gymnasium's
+space utilities, SuperSuit's wrappers and vector environments, the dtype option and the
+baselines on its observations (optional extra ``chasebook[pettingzoo]``)."""
 
 from __future__ import annotations
 
@@ -32,7 +33,8 @@ from pettingzoo.test import (api_test, parallel_api_test, parallel_seed_test,  #
 from pettingzoo.utils.conversions import parallel_to_aec  # noqa: E402
 
 from chasebook.baselines import heuristic_policy  # noqa: E402
-from chasebook.chase import AGENTS, ChaseEnv, vector_norm  # noqa: E402
+from chasebook.chase import (AGENTS, ChaseEnv, uniform_disc_from_uniforms,  # noqa: E402
+                             vector_norm)
 from chasebook.config import ChaseConfig  # noqa: E402
 from chasebook.pettingzoo_env import (AGENT_NAMES, CHASER_OF, PACKAGE_AGENT,  # noqa: E402
                                       ChaseParallelEnv, Disc, action_in_disc)
@@ -53,6 +55,27 @@ def no_pause(monkeypatch):
 
 
 # ------------------------------------------------------------------------- API tests
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_parallel_api_test_passes_on_the_defaults(dtype):
+    # the declared Box's samples include its corners, which the default projects
+    options = {} if dtype is np.float64 else {"dtype": dtype}
+    env = _CountingProjections(ChaseConfig(max_steps=50), seed=0, **options)
+    parallel_api_test(env, num_cycles=300)
+    assert env.projected > 0
+    parallel_seed_test(lambda: ChaseParallelEnv(SHORT, **options), num_cycles=100)
+
+
+class _CountingProjections(ChaseParallelEnv):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.projected = 0
+
+    def step(self, actions):
+        result = super().step(actions)
+        self.projected += sum(info["projected"] for info in result[4].values())
+        return result
+
+
 def test_parallel_api_test_passes_with_the_box_and_projection():
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -159,7 +182,7 @@ def test_default_action_space_is_a_box_around_the_disc():
         np.testing.assert_array_equal(space.low, [-1.0, -1.0])
         np.testing.assert_array_equal(space.high, [1.0, 1.0])
         assert env.observation_space(agent) == spaces.Box(-3.5, 3.5, (4,), np.float64)
-    assert env.out_of_disc == "error"
+    assert env.out_of_disc == "project"          # every element of the Box is a valid action
 
 
 @pytest.mark.parametrize("kwargs, match", [
@@ -175,7 +198,7 @@ def test_bad_options_are_rejected(kwargs, match):
 
 # ------------------------------------------------------------------- out-of-disc actions
 def test_out_of_disc_error_names_the_agent_and_the_option():
-    env = ChaseParallelEnv(SHORT, seed=1)
+    env = ChaseParallelEnv(SHORT, seed=1, out_of_disc="error")
     env.reset(seed=1)
     before = env.state()
     with pytest.raises(ValueError, match=r"chaser_1.*\|a\| = 1\.41.*out_of_disc='project'"):
@@ -281,7 +304,7 @@ def test_disc_contains(x, inside):
 
 def _step_accepts(action) -> bool:
     """Whether ``ChaseParallelEnv.step`` (out_of_disc="error") takes ``action`` for chaser_0."""
-    env = ChaseParallelEnv(SHORT, seed=0, action_space="disc")
+    env = ChaseParallelEnv(SHORT, seed=0, action_space="disc", out_of_disc="error")
     env.reset(seed=0)
     try:
         env.step({"chaser_0": action, "chaser_1": np.zeros(2)})
@@ -304,6 +327,44 @@ def test_disc_contains_exactly_what_step_accepts(x):
     if contained:
         a = np.asarray(x)
         assert a.shape == (2,) and a.dtype.kind in "iufO"
+
+
+def test_float32_disc_samples_are_float32_and_in_the_disc():
+    disc32 = Disc(1.0, seed=3, dtype=np.float32)
+    disc64 = Disc(1.0, seed=3)
+    assert disc32 != disc64 and repr(disc32) == "Disc(radius=1.0, dtype=float32)"
+    samples = np.stack([disc32.sample() for _ in range(5000)])
+    reference = np.stack([disc64.sample() for _ in range(5000)])
+    assert samples.dtype == np.float32
+    assert all(disc32.contains(s) and disc64.contains(s) for s in samples)
+    # the float64 draws rounded (an ulp or two inward only where rounding left the disc)
+    np.testing.assert_allclose(samples, reference, rtol=0, atol=2e-7)
+    # rounding to float32 can put a point of the rim outside: it is moved inward
+    class OnTheRim:                     # radius draw just below 1: points on the rim
+        def __init__(self):
+            self.turns = iter(np.linspace(0.0, 1.0, 400, endpoint=False))
+            self.last = None
+
+        def random(self, n):
+            self.last = np.array([np.nextafter(1.0, 0.0), next(self.turns)])
+            return self.last
+
+    rim = Disc(1.0, dtype=np.float32)
+    rim._np_random = OnTheRim()
+    rounded_out = 0
+    for _ in range(400):
+        a = rim.sample()
+        exact = uniform_disc_from_uniforms(*rim._np_random.last, 1.0)
+        rounded_out += float(vector_norm(exact.astype(np.float32).astype(np.float64))) > 1 + 1e-9
+        assert a.dtype == np.float32 and rim.contains(a)
+        np.testing.assert_allclose(a, exact, rtol=0, atol=3e-7)
+    assert rounded_out > 0              # the inward step was needed, and taken
+    box = flatten_space(disc32)
+    assert box == spaces.Box(-1.0, 1.0, (2,), np.float32)
+    assert flatten(disc32, samples[0]).dtype == np.float32
+    assert batch_space(disc32, 3).dtype == np.float32
+    assert create_empty_array(disc32, 3).dtype == np.float32
+    assert disc32.low.dtype == disc32.high.dtype == np.float32
 
 
 @pytest.mark.parametrize("radius", [0.0, -1.0, np.inf, np.nan])
@@ -416,8 +477,8 @@ def test_supersuit_vector_rollout_matches_the_package_environment():
 
 @pytest.mark.parametrize("action_space", ["box", "disc"])
 def test_supersuit_vector_rollout_with_random_actions(action_space):
-    vec = _vector_env(lambda: ChaseParallelEnv(SHORT, action_space=action_space,
-                                               out_of_disc="project"))
+    # 300 sampled steps of the SuperSuit vector on the defaults (the Box and its projection)
+    vec = _vector_env(lambda: ChaseParallelEnv(SHORT, action_space=action_space))
     vec.action_space.seed(0)
     obs, _ = vec.reset(seed=0)
     projected = 0
@@ -458,6 +519,52 @@ def test_supersuit_observation_and_action_wrappers(action_space):
         obs, rewards, terms, truncs, infos = vec.step(actions)
         assert np.all(obs >= -1.0) and np.all(obs <= 1.0)
     vec.close()
+
+
+@pytest.mark.parametrize("action_space", ["box", "disc"])
+def test_supersuit_vector_of_float32_spaces(action_space):
+    vec = _vector_env(lambda: ChaseParallelEnv(SHORT, action_space=action_space,
+                                               dtype="float32"), 2)
+    reference = _vector_env(lambda: ChaseParallelEnv(SHORT, action_space=action_space), 2)
+    assert vec.observation_space.dtype == vec.action_space.dtype == np.float32
+    vec.action_space.seed(0)
+    obs, _ = vec.reset(seed=5)
+    ref_obs, _ = reference.reset(seed=5)
+    for _ in range(100):
+        assert obs.dtype == np.float32
+        np.testing.assert_array_equal(obs, ref_obs.astype(np.float32))
+        actions = np.stack([vec.action_space.sample() for _ in range(vec.num_envs)])
+        assert actions.dtype == np.float32
+        obs, rewards, terms, truncs, _ = vec.step(actions)
+        ref_obs, ref_rewards, ref_terms, ref_truncs, _ = reference.step(
+            actions.astype(np.float64))
+        np.testing.assert_array_equal(rewards, ref_rewards)
+        np.testing.assert_array_equal(terms, ref_terms)
+        np.testing.assert_array_equal(truncs, ref_truncs)
+    vec.close()
+    reference.close()
+
+
+def test_heuristic_takes_the_pettingzoo_observations():
+    # the package's heuristic on the PettingZoo view's own observations, keyed chaser_0/1
+    env = ChaseParallelEnv(SHORT, seed=9)
+    reference = ChaseEnv(SHORT, seed=9)
+    obs, _ = env.reset(seed=9)
+    ref_obs, _ = reference.reset(seed=9)
+    captures = 0
+    for episode in range(5):
+        while env.agents:
+            actions = heuristic_policy(obs, SHORT)
+            assert sorted(actions) == list(AGENT_NAMES)
+            obs, _, terms, _, infos = env.step(actions)
+            ref_obs, *_ = reference.step(heuristic_policy(ref_obs, SHORT))
+            for name in AGENT_NAMES:
+                np.testing.assert_array_equal(obs[name], ref_obs[PACKAGE_AGENT[name]])
+                assert infos[name]["projected"] is False
+        captures += terms["chaser_0"]
+        obs, _ = env.reset()
+        ref_obs, _ = reference.reset()
+    assert captures == 5
 
 
 def test_supersuit_vector_env_renders_frames():

@@ -16,6 +16,7 @@ from matplotlib import animation  # noqa: E402
 from matplotlib.colors import to_rgb  # noqa: E402
 from PIL import Image  # noqa: E402
 
+from chasebook.baselines import heuristic_policy  # noqa: E402
 from chasebook.chase import CHASER_A, CHASER_B, PREY, ChaseEnv  # noqa: E402
 from chasebook.config import ChaseConfig  # noqa: E402
 from chasebook.plotting import AGENT_STYLE  # noqa: E402
@@ -212,6 +213,100 @@ def test_record_episode_with_a_random_policy_and_a_callable(tmp_path):
         record_episode(tmp_path / "x.gif", "greedy", CONFIG)
     with pytest.raises(TypeError, match="policy"):
         record_episode(tmp_path / "x.gif", 3, CONFIG)
+
+
+def _heuristic_tracks(seed: int, config: ChaseConfig = CONFIG) -> np.ndarray:
+    env = ChaseEnv(config, seed=seed)
+    obs, _ = env.reset(seed=seed)
+    tracks = [env.state()]
+    while not env.done:
+        obs, *_ = env.step(heuristic_policy(obs, config))
+        tracks.append(env.state())
+    return np.array(tracks)
+
+
+def test_the_default_recording_is_the_heuristic_episode_of_chase_env(tmp_path):
+    rec = record_episode(tmp_path / "h.gif", "heuristic", CONFIG, seed=4, size=48, trail=0)
+    np.testing.assert_array_equal(rec.tracks, _heuristic_tracks(4))
+    assert rec.projections == 0 and rec.captured
+
+
+class SharedModel:
+    """A stand-in for a Stable-Baselines3 model trained on SuperSuit's rows: predict takes the
+    rows (n, 4) and returns (actions (n, 2), state); this one plays the heuristic."""
+
+    def __init__(self, scale: float = 1.0):
+        self.scale = scale
+        self.calls = []
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=False):
+        self.calls.append((observation.shape, observation.dtype, deterministic))
+        rows = np.asarray(observation, dtype=np.float64).reshape(-1, 2, 4)
+        return (self.scale * heuristic_policy(rows, CONFIG)).reshape(-1, 2), None
+
+
+def test_record_episode_with_a_shared_model(tmp_path):
+    model = SharedModel()
+    rec = record_episode(tmp_path / "shared.gif", model, CONFIG, seed=4, size=48,
+                         dtype="float32")
+    assert set(model.calls) == {((2, 4), np.dtype(np.float32), True)}  # rows A, B; greedy
+    # the float32 observations round the heuristic's inputs: the same episode, up to rounding
+    reference = _heuristic_tracks(4)
+    assert rec.steps == len(reference) - 1
+    np.testing.assert_allclose(rec.tracks, reference, atol=1e-5)
+    exact = record_episode(tmp_path / "shared64.gif", SharedModel(), CONFIG, seed=4, size=48)
+    np.testing.assert_array_equal(exact.tracks, reference)
+    # actions outside the disc are projected and counted (the default), or refused
+    far = record_episode(tmp_path / "far.gif", SharedModel(scale=5.0), CONFIG, seed=4,
+                         max_steps=3, size=48)
+    assert far.projections > 0
+    with pytest.raises(ValueError, match="out_of_disc='project'"):
+        record_episode(tmp_path / "x.gif", SharedModel(scale=5.0), CONFIG, seed=4,
+                       max_steps=3, size=48, out_of_disc="error")
+
+
+def test_record_episode_with_a_pair_of_models_and_plain_predict(tmp_path):
+    class Plain:                        # predict(obs) -> action, nothing else
+        def __init__(self, row):
+            self.row = row
+
+        def predict(self, observation):
+            rows = np.zeros((2, 4))
+            rows[self.row] = observation
+            return heuristic_policy(rows, CONFIG)[self.row]
+
+    rec = record_episode(tmp_path / "pair.gif", (Plain(0), Plain(1)), CONFIG, seed=2, size=48)
+    np.testing.assert_array_equal(rec.tracks[:, :2], _heuristic_tracks(2)[:, :2])  # prey, A
+
+
+def test_record_episode_of_a_single_agent_model_is_the_single_agent_episode(tmp_path):
+    pytest.importorskip("gymnasium", reason="needs the pettingzoo extra")
+    from chasebook.gym_env import ChaseSingleAgentEnv
+
+    class Outward:                      # always beyond the rim: projected every step
+        def predict(self, observation, deterministic=False):
+            assert observation.shape == (4,)
+            return np.array([3.0, 4.0], dtype=np.float32), None
+
+    config = ChaseConfig(max_steps=25)
+    rec = record_episode(tmp_path / "single.gif", Outward(), config, seed=7, size=48,
+                         learner="B", partner="random", dtype="float32")
+    env = ChaseSingleAgentEnv(config, learner="B", partner="random", dtype="float32")
+    env.reset(seed=7)
+    tracks, done = [env.state()], False
+    while not done:
+        *_, terminated, truncated, info = env.step(np.array([3.0, 4.0], dtype=np.float32))
+        tracks.append(env.state())
+        done = terminated or truncated
+    np.testing.assert_array_equal(rec.tracks, np.array(tracks))
+    assert rec.projections == info["projections"] == rec.steps
+    with pytest.raises(ValueError, match=r"learner \(chaser B\)"):
+        record_episode(tmp_path / "x.gif", Outward(), config, seed=7, size=48, learner="B",
+                       out_of_disc="error")
+    with pytest.raises(ValueError, match="learner"):
+        record_episode(tmp_path / "x.gif", Outward(), config, learner="C")
+    with pytest.raises(ValueError, match="out_of_disc"):
+        record_episode(tmp_path / "x.gif", Outward(), config, out_of_disc="clip")
 
 
 def test_write_video_checks_its_input(tmp_path):

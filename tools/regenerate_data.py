@@ -48,7 +48,8 @@ when the store was started"""
 
 NOT_IN_TRIALS = ("plotting/", "widgets.py", "render.py", "gym_env.py", "pettingzoo_env.py",
                  "bench.py", "verify.py", "provenance.py", "study.py", "booksupport.py",
-                 "diagnostics.py", "cache.py", "grid_pursuit.py", "tabular.py")
+                 "diagnostics.py", "cache.py", "grid_pursuit.py", "tabular.py",
+                 "env_options.py", "policies.py", "sb3_support.py", "stats.py")
 """package files no trial of a sweep or of ``chasebook train`` runs (figures, environments for
 other libraries, the studies over finished tables, this machinery): a change to them leaves a
 store resumable.  Every other ``.py`` file of the package counts as a trial source."""

@@ -121,7 +121,7 @@ def machine_record() -> dict[str, Any]:
     (NumPy's SIMD baseline, dispatch targets and the features found at run time), ``numba``
     (numba, llvmlite and LLVM versions; the host CPU and features as LLVM sees them; the
     ``target_cpu_name`` and ``target_cpu_features`` numba compiles for, which
-    ``NUMBA_CPU_NAME`` / ``NUMBA_CPU_FEATURES`` override), ``platform`` (system, release,
+    ``NUMBA_CPU_NAME`` / ``NUMBA_CPU_FEATURES`` override), ``platform`` (system,
     machine, C library), ``cpu`` (model name and the kernel's feature flags, from
     ``/proc/cpuinfo`` on Linux), ``backends`` (the package's compiled or NumPy paths) and
     ``environment`` (the variables of :data:`NUMERIC_ENVIRONMENT` and ``CHASEBOOK_*`` that
@@ -148,8 +148,7 @@ def machine_record() -> dict[str, Any]:
         "numpy": np.__version__,
         "numpy_simd": _numpy_simd(),
         "numba": _numba_target(),
-        "platform": {"system": platform.system(), "release": platform.release(),
-                     "machine": platform.machine(),
+        "platform": {"system": platform.system(), "machine": platform.machine(),
                      "libc": " ".join(p for p in libc if p) or "unknown"},
         "cpu": {"model": _cpu_model(info), "flags": sorted(set(flags.split())),
                 "logical_cpus": os.cpu_count()},

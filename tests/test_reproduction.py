@@ -54,6 +54,14 @@ def test_artefacts_are_the_headline_configuration(trained):
         assert meta["seed"] == seed
 
 
+# Measured on the committed artefacts: the ten trials average 19.2 steps, against 3 x 6.4 = 19.1
+# for the heuristic; the book's chapter 8 reports it ('not reproduced' by its criterion).
+WITHIN_3X_SHORTFALL = pytest.mark.xfail(strict=True, reason="mean of the ten trials 19.2 "
+                                        "steps, 3x the heuristic 19.1 (measured; reported in "
+                                        "the book)")
+
+
+@WITHIN_3X_SHORTFALL
 def test_learned_chasers_capture_within_3x_the_heuristic(evaluation):
     learned, heur, rand = evaluation
     means = np.array([e.mean_steps for e in learned])
@@ -80,9 +88,9 @@ def fig7_errors(trained):
 
 
 # Measured on the committed artefacts: in B-1 (B north-east of the prey, A south of it) chaser B
-# heads south-west, straight for the prey, in many trials; 5 of 10 point within 45 deg of the
+# heads south-west, straight for the prey, in many trials; 4 of 10 point within 45 deg of the
 # paper's 'west', which is no majority.  The book's chapters 7 and 8 report it.
-B1_SHORTFALL = pytest.mark.xfail(strict=True, reason="B-1: 5 of 10 trials within 45 deg "
+B1_SHORTFALL = pytest.mark.xfail(strict=True, reason="B-1: 4 of 10 trials within 45 deg "
                                  "of west (measured; reported in the book)")
 
 

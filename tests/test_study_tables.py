@@ -117,15 +117,20 @@ def test_annealing_is_more_stable_only_at_large_steps(effects):
     more = effects[effects["stability"] == "more stable"]
     assert len(more) >= 2
     assert (more["eta"] >= 0.3).all()
-    assert (effects["stability"] != "less stable").all()
+    # chapter 6: a pair judged 'less stable' by the relapses had no more collapsed trials with
+    # annealing -- the constant step's collapsed trials sit at the cap and cannot relapse
+    less = effects[effects["stability"] == "less stable"]
+    assert (less["eta"] >= 0.3).all()
+    assert (less["collapses_annealed"] <= less["collapses_constant"]).all()
 
 
 def test_annealing_is_worse_only_where_the_constant_step_never_collapsed(cells, effects):
     worse = effects[effects["performance"] == "worse"]
-    assert len(worse) >= 3
+    assert len(worse) >= 2
     const = cells[cells["gamma"] == 1.0].set_index("eta")["collapses"]
     assert (const.loc[sorted(set(worse["eta"]))] == 0).all()
-    assert (worse["eta"] <= 0.1).all()
+    # chapter 6: the fastest schedule, at small steps
+    assert (worse["eta"] <= 0.2).all() and (worse["gamma"] == 0.99).all()
     better = effects[effects["performance"] == "better"]
     assert len(better) and (better["eta"] >= 0.3).all()
 
@@ -158,8 +163,8 @@ def test_verdicts_as_the_book_and_readme_state(map_table, rho_table, cells, effe
     found = study.verdicts(map_table, cells, study.map_summary(rho_table), effects,
                            heuristic=heur.mean_steps, random_steps=rand.mean_steps, fig7=fig7,
                            headline_eta=HEADLINE.eta, headline_gamma=HEADLINE_GAMMA)
-    assert [v["verdict"] for v in found] == ["partly", "reproduced", "partly", "partly"]
-    assert found[0]["headline_ok"] and not found[0]["paper_ok"]
+    assert [v["verdict"] for v in found] == ["not reproduced", "reproduced", "partly", "partly"]
+    assert not found[0]["headline_ok"] and not found[0]["paper_ok"]
     assert found[3]["situations_above"] == ["B-2", "B-3"]
 
 

@@ -32,13 +32,16 @@ import math
 from pathlib import Path
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.core.extending import intrinsic
 
 from chasebook.detmath import (COS_C, EXP_C, EXP_MAX, EXP_MIN, LN2_HI, LN2_LO, LOG2E, LOG_C,
                                MAGIC, POW2, POW2_OFFSET, SIN_C, SQRT_HALF)
 
 __all__ = ["exp", "log", "cos_turns", "sin_turns", "normal_pair", "vexp", "pairwise_sum",
-           "dot2_lanes", "MAGIC_BITS", "DETMATH_DIGEST", "source_digest"]
+           "dot2_lanes", "dot2_lanes_scalar", "MAGIC_BITS", "DETMATH_DIGEST", "source_digest"]
 
 DETMATH_DIGEST = "08014f27348b34628d1cef8d13b56a7364f15dd27d378b7e904d68d2a4808758"
 """SHA-256 of chasebook/detmath.py that this module was last compiled against (see the notes)"""
@@ -320,10 +323,64 @@ def pairwise_sum(a, lo, n):
 
 
 # ---------------------------------------------------------------- dot products in fixed lanes
+_V8 = ir.VectorType(ir.DoubleType(), 8)
+
+
+@intrinsic
+def _lane_sums(typingctx, xw, x, y, blocks):
+    """The eight lane sums of sum_i xw_i y_i and of sum_i x_i y_i over the first 8 * blocks
+    terms (lane l sums the terms i = l mod 8, in order), written as LLVM vector operations on
+    ``<8 x double>``: one IEEE multiply and one IEEE add per lane and term, no fast-math flag,
+    so the backend splits them into whatever registers the CPU has (one of 8 lanes, two of 4,
+    four of 2) without changing a bit."""
+    for a in (xw, x, y):
+        if not (isinstance(a, types.Array) and a.ndim == 1 and a.layout == "C"
+                and a.dtype == types.float64):
+            return None
+    sig = types.UniTuple(types.float64, 16)(xw, x, y, blocks)
+
+    def codegen(context, builder, signature, args):
+        ptrs = [context.make_array(t)(context, builder, value=v).data
+                for t, v in zip(signature.args[:3], args[:3])]
+        zero = ir.Constant(_V8, [0.0] * 8)
+        acc_num = cgutils.alloca_once_value(builder, zero)
+        acc_den = cgutils.alloca_once_value(builder, zero)
+        with cgutils.for_range(builder, args[3]) as loop:
+            offset = builder.mul(loop.index, ir.Constant(loop.index.type, 8))
+            vxw, vx, vy = (builder.load(builder.bitcast(builder.gep(p, [offset]),
+                                                        _V8.as_pointer()), align=8)
+                           for p in ptrs)
+            builder.store(builder.fadd(builder.load(acc_num), builder.fmul(vxw, vy)), acc_num)
+            builder.store(builder.fadd(builder.load(acc_den), builder.fmul(vx, vy)), acc_den)
+        lanes = []
+        for acc in (acc_num, acc_den):
+            value = builder.load(acc)
+            lanes += [builder.extract_element(value, ir.Constant(ir.IntType(32), lane))
+                      for lane in range(8)]
+        return context.make_tuple(builder, signature.return_type, lanes)
+
+    return sig, codegen
+
+
 @_jit
 def dot2_lanes(xw, x, y, m):
     """(sum_i xw_i y_i, sum_i x_i y_i) over i < m in eight fixed lanes (see the module notes):
-    the same sum for any vector width, and written so that LLVM packs the lanes into vectors."""
+    the same sum for any vector width.  ``xw``, ``x``, ``y`` contiguous float64."""
+    stop = m - m % 8
+    (n0, n1, n2, n3, n4, n5, n6, n7,
+     d0, d1, d2, d3, d4, d5, d6, d7) = _lane_sums(xw, x, y, stop // 8)
+    num = ((n0 + n1) + (n2 + n3)) + ((n4 + n5) + (n6 + n7))
+    den = ((d0 + d1) + (d2 + d3)) + ((d4 + d5) + (d6 + d7))
+    for i in range(stop, m):
+        num += xw[i] * y[i]
+        den += x[i] * y[i]
+    return num, den
+
+
+@_jit
+def dot2_lanes_scalar(xw, x, y, m):
+    """:func:`dot2_lanes` with the lanes written as scalars: the readable statement of the
+    order, which the tests hold the vector form to, bit for bit."""
     n0 = n1 = n2 = n3 = n4 = n5 = n6 = n7 = 0.0
     d0 = d1 = d2 = d3 = d4 = d5 = d6 = d7 = 0.0
     stop = m - m % 8

@@ -41,7 +41,7 @@ from chasebook.detmath import cos as det_cos
 __all__ = ["params", "step_positions", "observations", "engine_move", "engine_finish",
            "reset_trials", "GEOMETRY_SIZE", "MATH_DIGEST"]
 
-MATH_DIGEST = "9189e76ec3e0c97163c57612b9b12324f60c3e21b68dadfc35d774389bbf4f56"
+MATH_DIGEST = "a6e07fc40b51285c143262dfa76c17ee768e3ad55e567d78737cef3e071fb7ba"
 """``source_digest("detmath", "_numba_math")`` this module was compiled against (see
 :mod:`chasebook._numba_math`: numba's cache does not track other modules)"""
 

@@ -258,3 +258,12 @@ def test_the_source_check_catches_planted_calls(tmp_path):
     found = sorted(f.split(" ", 1)[1] for f in _violations(bad))
     assert found == sorted(["np.exp", "math.cos", "Pow", "MatMult", "rng.standard_normal",
                             ".standard_normal", "fastmath"]), found
+
+
+def test_vector_dot_is_the_scalar_lane_order_bit_for_bit():
+    """The search's dot products (LLVM <8 x double> operations) sum in the eight lanes that the
+    scalar statement writes out, whatever the CPU's vector width."""
+    rng = np.random.default_rng(8)
+    for m in list(range(0, 70)) + [50] * 100:
+        xw, x, y = rng.standard_normal((3, m)) * np.exp(rng.uniform(-30, 30, (3, m)))
+        assert nm.dot2_lanes(xw, x, y, m) == nm.dot2_lanes_scalar(xw, x, y, m), m

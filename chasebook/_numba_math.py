@@ -2,7 +2,7 @@
 bits on every machine, for the kernels.
 
 Every function performs the operations of its NumPy twin in the same order (numba contracts no
-multiply-add and reorders no sum without ``fastmath``, and none is used anywhere in the
+multiply-add and reorders no sum without fast-math flags, and none is used anywhere in the
 package), so the kernels and the NumPy reference share their last bits; the tests compare them
 bit for bit.  What is here:
 
@@ -43,7 +43,7 @@ from chasebook.detmath import (COS_C, EXP_C, EXP_MAX, EXP_MIN, LN2_HI, LN2_LO, L
 __all__ = ["exp", "log", "cos_turns", "sin_turns", "normal_pair", "vexp", "pairwise_sum",
            "dot2_lanes", "dot2_lanes_scalar", "MAGIC_BITS", "DETMATH_DIGEST", "source_digest"]
 
-DETMATH_DIGEST = "08014f27348b34628d1cef8d13b56a7364f15dd27d378b7e904d68d2a4808758"
+DETMATH_DIGEST = "d5e32ef691893162ebe1ebb919e5b8b0b59f5bf3afed8fdcc90bf398a8dc8f16"
 """SHA-256 of chasebook/detmath.py that this module was last compiled against (see the notes)"""
 
 

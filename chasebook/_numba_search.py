@@ -44,7 +44,7 @@ float64 exp is itself only good to ~|exponent| eps (up to 2.6e-13).
 
 Same bits on every machine
 --------------------------
-Everything is float64 and no ``fastmath`` flag is set: every sum runs in the order the code
+Everything is float64 and no fast-math flag is set: every sum runs in the order the code
 writes (the dot products in eight lanes whatever the vector width of the CPU), no multiply-add
 is fused, and exp and log are the package's own (:mod:`chasebook._numba_math`), not the C
 library's.  So the search returns the same bits on every CPU.
@@ -68,7 +68,7 @@ from chasebook.mesh import UNDERFLOW, Mesh, StackSearch
 
 __all__ = ["KernelMesh", "kernel_mesh", "search_into", "ngnet_mesh_search_numba", "MATH_DIGEST"]
 
-MATH_DIGEST = "a6e07fc40b51285c143262dfa76c17ee768e3ad55e567d78737cef3e071fb7ba"
+MATH_DIGEST = "cccbf36e69d0b54f71711ca08fd1323e9071d61b65db86a63049b8279e197a2a"
 """``source_digest("detmath", "_numba_math")`` this module was compiled against (see
 :mod:`chasebook._numba_math`: numba's cache does not track other modules)"""
 

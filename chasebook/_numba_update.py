@@ -11,7 +11,7 @@ The kernel writes the reference's expressions in the reference's order, with the
 ``log``/``exp`` (the package's own, :mod:`chasebook.detmath` and its compiled twin), but computes
 Q(s, a) once where the reference computes it twice (``predict``, then again inside
 ``gradients``) and blends as ``Q + eta (T - Q)``; the parameters agree with the reference to
-about 1e-15 relative (tested below 1e-12), the alpha-floor counts exactly.  No ``fastmath``
+about 1e-15 relative (tested below 1e-12), the alpha-floor counts exactly.  No fast-math
 flag is set and no function of the C library is called, so the result is the same on every
 CPU.  Each network is computed by the same scalar code whatever P is and whichever other
 networks share the call, so :class:`~chasebook.qlearning.QAgent` (P = 1) and the engine
@@ -33,7 +33,7 @@ from chasebook.detmath import LOG_2PI
 
 __all__ = ["params", "q_update", "engine_update", "MATH_DIGEST"]
 
-MATH_DIGEST = "a6e07fc40b51285c143262dfa76c17ee768e3ad55e567d78737cef3e071fb7ba"
+MATH_DIGEST = "cccbf36e69d0b54f71711ca08fd1323e9071d61b65db86a63049b8279e197a2a"
 """``source_digest("detmath", "_numba_math")`` this module was compiled against (see
 :mod:`chasebook._numba_math`: numba's cache does not track other modules)"""
 

@@ -12,7 +12,7 @@ Bitwise the reference, on every machine
 the reference's operations in the reference's order: subtractions, products, square roots,
 comparisons and ``np.mod`` (``fmod``, then the sign correction of NumPy's ``npy_divmod``, which
 numba's float ``%`` shares with CPython), all correctly rounded, with no FMA contraction (numba
-does not contract without ``fastmath``).  The functions that are not correctly rounded --
+does not contract without fast-math flags).  The functions that are not correctly rounded --
 ``cos`` and ``sin`` of the prey's candidate angles, ``exp`` of the capture probability, and the
 ``log``, ``cos`` and ``sin`` of the Box-Muller transform that makes the moves' normal noise --
 are the package's own (:mod:`chasebook._numba_math`, the compiled twins of
@@ -41,7 +41,7 @@ from chasebook.detmath import cos as det_cos
 __all__ = ["params", "step_positions", "observations", "engine_move", "engine_finish",
            "reset_trials", "GEOMETRY_SIZE", "MATH_DIGEST"]
 
-MATH_DIGEST = "a6e07fc40b51285c143262dfa76c17ee768e3ad55e567d78737cef3e071fb7ba"
+MATH_DIGEST = "cccbf36e69d0b54f71711ca08fd1323e9071d61b65db86a63049b8279e197a2a"
 """``source_digest("detmath", "_numba_math")`` this module was compiled against (see
 :mod:`chasebook._numba_math`: numba's cache does not track other modules)"""
 

@@ -31,7 +31,7 @@ point is not accuracy beyond that but that the result is a function of the argum
 :mod:`chasebook._numba_math` holds the compiled twins, the same operations in the same order,
 and the tests hold the two bit for bit equal.  NumPy evaluates each ``+`` and ``*`` here as its
 own correctly rounded ufunc (no fused multiply-add), as the compiled twins do (numba contracts
-nothing without ``fastmath``).
+nothing without fast-math flags).
 
 The constants are derived below from exact rationals and from ``decimal`` arithmetic at 50
 digits (pi, ln 2), each rounded once to float64.
@@ -182,26 +182,28 @@ def _sin_cos_poly(r):
     return r * s, c
 
 
-def cos_turns(u):
-    """``cos(2 pi u)`` for every element of ``u`` (an angle in turns), the same bits on every
-    machine; exact at multiples of a quarter turn.  NaN for a non-finite ``u``."""
+def _turn(u, shift):
+    """sin(2 pi u) for shift 0, cos(2 pi u) for shift 1 (a quarter turn ahead): the value of
+    the reduced angle's sine or cosine with the sign of its quadrant; NaN for a non-finite u."""
     u = _f64(u)
     fin = np.isfinite(u)
     r, quad = _quadrant(np.where(fin, u, 0.0))
     s, c = _sin_cos_poly(r)
-    out = np.where(quad == 0, c, np.where(quad == 1, -s, np.where(quad == 2, -c, s)))
+    quad = (quad + shift) & 3
+    out = np.where(quad == 0, s, np.where(quad == 1, c, np.where(quad == 2, -s, -c)))
     return np.where(fin, out, np.nan)
+
+
+def cos_turns(u):
+    """``cos(2 pi u)`` for every element of ``u`` (an angle in turns), the same bits on every
+    machine; exact at multiples of a quarter turn.  NaN for a non-finite ``u``."""
+    return _turn(u, 1)
 
 
 def sin_turns(u):
     """``sin(2 pi u)`` for every element of ``u`` (an angle in turns), the same bits on every
     machine; exact at multiples of a quarter turn.  NaN for a non-finite ``u``."""
-    u = _f64(u)
-    fin = np.isfinite(u)
-    r, quad = _quadrant(np.where(fin, u, 0.0))
-    s, c = _sin_cos_poly(r)
-    out = np.where(quad == 0, s, np.where(quad == 1, c, np.where(quad == 2, -s, -c)))
-    return np.where(fin, out, np.nan)
+    return _turn(u, 0)
 
 
 def cos(x):

@@ -16,7 +16,8 @@ bit for bit.  What is here:
   ``i = j (mod 8)`` of the first ``8 floor(m/8)`` in order, the lanes are combined as
   ``((l0 + l1) + (l2 + l3)) + ((l4 + l5) + (l6 + l7))`` and the last ``m mod 8`` terms are added
   in order.  The order is written out, so a CPU with 2, 4 or 8 lanes per vector gives the same
-  sum.
+  sum.  :func:`dot2_rows4` is the same for four right-hand rows at once (four independent sets
+  of accumulators, bit for bit four calls of :func:`dot2_lanes`).
 
 numba's on-disk cache does not notice a change in a compiled function of another module (nor in
 a constant taken from one).  So this module records :data:`DETMATH_DIGEST`, the digest of
@@ -41,7 +42,7 @@ from chasebook.detmath import (COS_C, EXP_C, EXP_MAX, EXP_MIN, LN2_HI, LN2_LO, L
                                MAGIC, POW2, POW2_OFFSET, SIN_C, SQRT_HALF)
 
 __all__ = ["exp", "log", "cos_turns", "sin_turns", "normal_pair", "vexp", "pairwise_sum",
-           "dot2_lanes", "dot2_lanes_scalar", "MAGIC_BITS", "DETMATH_DIGEST", "source_digest"]
+           "dot2_lanes", "dot2_lanes_scalar", "dot2_rows4", "splat8", "MAGIC_BITS", "DETMATH_DIGEST", "source_digest"]
 
 DETMATH_DIGEST = "d5e32ef691893162ebe1ebb919e5b8b0b59f5bf3afed8fdcc90bf398a8dc8f16"
 """SHA-256 of chasebook/detmath.py that this module was last compiled against (see the notes)"""
@@ -407,3 +408,87 @@ def dot2_lanes_scalar(xw, x, y, m):
         num += xw[i] * y[i]
         den += x[i] * y[i]
     return num, den
+
+
+def splat8(builder, value, vtype):
+    """An LLVM vector of eight copies of ``value`` (a helper for the intrinsics)."""
+    undef = ir.Constant(vtype, ir.Undefined)
+    v = builder.insert_element(undef, value, ir.Constant(ir.IntType(32), 0))
+    return builder.shuffle_vector(v, undef, ir.Constant(ir.VectorType(ir.IntType(32), 8),
+                                                        [0] * 8))
+
+
+def _tree8(builder, value):
+    """((l0 + l1) + (l2 + l3)) + ((l4 + l5) + (l6 + l7)) of an ``<8 x double>``, in that order."""
+    lane = [builder.extract_element(value, ir.Constant(ir.IntType(32), i)) for i in range(8)]
+    return builder.fadd(builder.fadd(builder.fadd(lane[0], lane[1]),
+                                     builder.fadd(lane[2], lane[3])),
+                        builder.fadd(builder.fadd(lane[4], lane[5]),
+                                     builder.fadd(lane[6], lane[7])))
+
+
+def _is_c_f64(a, ndim):
+    return (isinstance(a, types.Array) and a.ndim == ndim and a.layout == "C"
+            and a.dtype == types.float64)
+
+
+@intrinsic
+def _row_sums(typingctx, xw, x, yf, rows, blocks):
+    """For each row r of the tuple ``rows``: the eight-lane sums of xw . yf[r] and x . yf[r]
+    over the first 8 * blocks terms, each combined by the tree of :func:`dot2_lanes` -- the
+    order of :func:`_lane_sums`, for several rows at once (each row has its own accumulators,
+    so the chains of additions overlap; the bits are those of one row at a time)."""
+    if not (_is_c_f64(xw, 1) and _is_c_f64(x, 1) and _is_c_f64(yf, 2)
+            and isinstance(rows, types.UniTuple)):
+        return None
+    k = rows.count
+    sig = types.UniTuple(types.float64, 2 * k)(xw, x, yf, rows, blocks)
+
+    def codegen(context, builder, signature, args):
+        axw, ax, ay = (context.make_array(t)(context, builder, value=v)
+                       for t, v in zip(signature.args[:3], args[:3]))
+        stride = cgutils.unpack_tuple(builder, ay.shape, 2)[1]
+        row_ptrs = [builder.gep(ay.data, [builder.mul(r, stride)])
+                    for r in cgutils.unpack_tuple(builder, args[3], k)]
+        zero = ir.Constant(_V8, [0.0] * 8)
+        accs = [(cgutils.alloca_once_value(builder, zero),
+                 cgutils.alloca_once_value(builder, zero)) for _ in range(k)]
+        with cgutils.for_range(builder, args[4]) as loop:
+            offset = builder.mul(loop.index, ir.Constant(loop.index.type, 8))
+
+            def load(ptr):
+                return builder.load(builder.bitcast(builder.gep(ptr, [offset]),
+                                                    _V8.as_pointer()), align=8)
+            vxw = load(axw.data)
+            vx = load(ax.data)
+            for ptr, (acc_num, acc_den) in zip(row_ptrs, accs):
+                vy = load(ptr)
+                builder.store(builder.fadd(builder.load(acc_num), builder.fmul(vxw, vy)),
+                              acc_num)
+                builder.store(builder.fadd(builder.load(acc_den), builder.fmul(vx, vy)),
+                              acc_den)
+        out = []
+        for acc_num, acc_den in accs:
+            out += [_tree8(builder, builder.load(acc_num)), _tree8(builder, builder.load(acc_den))]
+        return context.make_tuple(builder, signature.return_type, out)
+
+    return sig, codegen
+
+
+@_jit
+def dot2_rows4(xw, x, yf, r0, r1, r2, r3, m):
+    """:func:`dot2_lanes` of (xw, x) against the rows r0, r1, r2, r3 of the 2-D C-contiguous
+    float64 array ``yf``, in one pass: (num0, den0, num1, den1, ...), each bit for bit
+    ``dot2_lanes(xw, x, yf[r], m)``."""
+    stop = m - m % 8
+    n0, d0, n1, d1, n2, d2, n3, d3 = _row_sums(xw, x, yf, (r0, r1, r2, r3), stop // 8)
+    for i in range(stop, m):
+        n0 += xw[i] * yf[r0, i]
+        d0 += x[i] * yf[r0, i]
+        n1 += xw[i] * yf[r1, i]
+        d1 += x[i] * yf[r1, i]
+        n2 += xw[i] * yf[r2, i]
+        d2 += x[i] * yf[r2, i]
+        n3 += xw[i] * yf[r3, i]
+        d3 += x[i] * yf[r3, i]
+    return n0, d0, n1, d1, n2, d2, n3, d3

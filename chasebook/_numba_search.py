@@ -35,8 +35,12 @@ still; this keeps subnormal numbers out of the sums and changes no sum that the 
 does not send to the log domain anyway).  That leaves six exponentials per unit and level, all
 of non-positive arguments (the peak value, ``q2`` and the first ratio in each direction along
 each axis), against ``2 n = 18``; they are evaluated together by the vectorised exp of
-:mod:`chasebook._numba_math` (bitwise :func:`chasebook.detmath.exp`), the factor walks in scalar
-code and the contraction with dot products summed in eight fixed lanes.
+:mod:`chasebook._numba_math` (bitwise :func:`chasebook.detmath.exp`), the factor walks eight
+units at a time (:func:`walks8`: vector operations whose every lane does what the per-unit
+walks ``_walk_x`` and ``_walk_y`` state, bit for bit) and the contraction four valid points of a
+row at a time with dot products summed in eight fixed lanes (:func:`dot2_rows4`, bitwise four
+calls of :func:`~chasebook._numba_math.dot2_lanes`).  The per-unit walks stay in the module as
+the readable statement that the tests hold the vector form to.
 
 The recurrence's factors are within about 12 ulp of the exact Gaussian where the exponent is
 small, and within 1.5e-13 relative for factors as small as e^-700, where a directly evaluated
@@ -60,15 +64,18 @@ from typing import NamedTuple
 
 import numpy as np
 
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.core.extending import intrinsic
 
-from chasebook._numba_math import dot2_lanes, exp, log, pairwise_sum, vexp
+from chasebook._numba_math import dot2_lanes, dot2_rows4, exp, log, pairwise_sum, splat8, vexp
 from chasebook.detmath import LOG_2PI
 from chasebook.mesh import UNDERFLOW, Mesh, StackSearch
 
 __all__ = ["KernelMesh", "kernel_mesh", "search_into", "ngnet_mesh_search_numba", "MATH_DIGEST"]
 
-MATH_DIGEST = "cccbf36e69d0b54f71711ca08fd1323e9071d61b65db86a63049b8279e197a2a"
+MATH_DIGEST = "54dbb9726d8facf64424e277b8db7ec2065ff840f0b3b0dc69350d62a766b954"
 """``source_digest("detmath", "_numba_math")`` this module was compiled against (see
 :mod:`chasebook._numba_math`: numba's cache does not track other modules)"""
 
@@ -145,6 +152,85 @@ def _walk_y(out, k0, rho, sig, q2, n, m):
             e = e if e >= _TRUNC else 0.0
             out[k, i] = e
 
+_V8 = ir.VectorType(ir.DoubleType(), 8)
+_I8 = ir.VectorType(ir.IntType(64), 8)
+
+
+@intrinsic
+def _walks8(typingctx, out, outw, w, j0, amp, rho, sig, q2):
+    """:func:`_walk_x` for eight units at a time, as ``<8 x double>`` operations without
+    fast-math flags: the same multiplications, comparisons and selections on each unit's
+    values, so every factor has the bits of the per-unit walk.
+
+    The units are padded to ``mp``, a multiple of 8 (the row length of ``out``); w, j0, amp, rho,
+    sig and q2 must hold at least ``mp`` entries.  For each block of eight units, a pass upward
+    over all rows steps the units whose peak row lies below (``j > j0``) and writes every row;
+    a pass downward steps the units whose peak row lies above (``j < j0``) and keeps the upward
+    value elsewhere, then writes ``outw = out * w``.  Unlike the per-unit walks the loops have
+    fixed lengths, so they carry no unpredictable branch."""
+    sig_ = types.void(out, outw, w, j0, amp, rho, sig, q2)
+
+    def codegen(context, builder, signature, args):
+        a_out, a_outw, a_w, a_j0, a_amp, a_rho, a_sig, a_q2 = (
+            context.make_array(t)(context, builder, value=v)
+            for t, v in zip(signature.args, args))
+        n, mp = cgutils.unpack_tuple(builder, a_out.shape, 2)
+        eight = ir.Constant(mp.type, 8)
+        zero = ir.Constant(_V8, [0.0] * 8)
+        trunc = ir.Constant(_V8, [_TRUNC] * 8)
+        e_acc = cgutils.alloca_once(builder, _V8)
+        r_acc = cgutils.alloca_once(builder, _V8)
+
+        def ptr(arr, off, vtype=_V8):
+            return builder.bitcast(builder.gep(arr.data, [off]), vtype.as_pointer())
+
+        def load(arr, off, vtype=_V8):
+            return builder.load(ptr(arr, off, vtype), align=8)
+
+        def step(jv, cmp, jj, q):
+            """one step of the walk for the lanes where ``jv cmp jj``; returns the value"""
+            moving = builder.icmp_signed(cmp, jv, jj)
+            e = builder.load(e_acc)
+            r = builder.load(r_acc)
+            en = builder.fmul(e, r)
+            en = builder.select(builder.fcmp_ordered(">=", en, trunc), en, zero)
+            value = builder.select(moving, en, e)
+            builder.store(value, e_acc)
+            builder.store(builder.select(moving, builder.fmul(r, q), r), r_acc)
+            return moving, value
+
+        with cgutils.for_range(builder, builder.udiv(mp, eight)) as block:
+            off = builder.mul(block.index, eight)
+            a = load(a_amp, off)
+            q = load(a_q2, off)
+            jj = load(a_j0, off, _I8)
+            wv = load(a_w, off)
+            builder.store(a, e_acc)
+            builder.store(load(a_rho, off), r_acc)
+            with cgutils.for_range(builder, n) as row:             # upward
+                j = row.index
+                _, value = step(splat8(builder, j, _I8), ">", jj, q)
+                builder.store(value, ptr(a_out, builder.add(builder.mul(j, mp), off)), align=8)
+            builder.store(a, e_acc)
+            builder.store(load(a_sig, off), r_acc)
+            with cgutils.for_range(builder, n) as row:             # downward
+                j = builder.sub(builder.sub(n, ir.Constant(n.type, 1)), row.index)
+                moving, value = step(splat8(builder, j, _I8), "<", jj, q)
+                at = builder.add(builder.mul(j, mp), off)
+                value = builder.select(moving, value, load(a_out, at))
+                builder.store(value, ptr(a_out, at), align=8)
+                builder.store(builder.fmul(value, wv), ptr(a_outw, at), align=8)
+        return context.get_dummy_value()
+
+    return sig_, codegen
+
+
+@njit(cache=True, error_model="numpy")
+def walks8(out, outw, w, j0, amp, rho, sig, q2):
+    """The x walk of all (padded) units: ``_walk_x`` bit for bit, eight units at a time (the
+    y walk is the same with amp = 1)."""
+    _walks8(out, outw, w, j0, amp, rho, sig, q2)
+
 @njit(cache=True, error_model="numpy")
 def _direct_level(c, centres, alphas, weights, xs, ys, valid, q, lg):
     """Log-domain Q on the valid points of the grid (port of the NumPy search's fallback)."""
@@ -193,20 +279,25 @@ def _search_range(lo, hi, state_x, centres, alphas, weights, offsets, radii, ins
     ys = np.empty(n)
     valid = np.empty((n, n), dtype=np.bool_)
     q = np.empty((n, n))
-    xf = np.empty((n, m))      # x factor times the unit's peak value on the grid, row j
-    xwf = np.empty((n, m))     # the same times w_i
-    yf = np.empty((n, m))      # y factor (1 at the peak), row k
-    j0 = np.empty(m, dtype=np.int64)
-    k0 = np.empty(m, dtype=np.int64)
+    mp = (m + 7) // 8 * 8      # units padded to whole blocks of eight for the walks
+    xf = np.zeros((n, mp))     # x factor times the unit's peak value on the grid, row j
+    xwf = np.zeros((n, mp))    # the same times w_i
+    yf = np.zeros((n, mp))     # y factor (1 at the peak), row k
+    ywf = np.zeros((n, mp))    # (written by the y walk, not used)
+    wpad = np.zeros(mp)
+    ones = np.ones(mp)
+    j0 = np.zeros(mp, dtype=np.int64)
+    k0 = np.zeros(mp, dtype=np.int64)
     dx0 = np.empty(m)
     dy0 = np.empty(m)
     lx0 = np.empty(m)
-    args = np.empty(6 * m)     # exponents: peak, q2, up/down ratio x, up/down ratio y
-    ex = np.empty(6 * m)
-    tbuf = np.empty(6 * m)
-    s1buf = np.empty(6 * m)
-    s2buf = np.empty(6 * m)
+    args = np.zeros(6 * mp)    # exponents: peak, q2, up/down ratio x, up/down ratio y
+    ex = np.empty(6 * mp)
+    tbuf = np.empty(6 * mp)
+    s1buf = np.empty(6 * mp)
+    s2buf = np.empty(6 * mp)
     lg = np.empty(m)
+    ks = np.empty(n, dtype=np.int64)
     for p in range(lo, hi):
         cen = centres[p]
         alp = alphas[p]
@@ -216,6 +307,7 @@ def _search_range(lo, hi, state_x, centres, alphas, weights, offsets, radii, ins
             ha[i] = 0.5 * alp[i]
             mux[i] = cen[i, nx]
             muy[i] = cen[i, ny]
+            wpad[i] = wts[i]
         cx = 0.0
         cy = 0.0
         path[0, p, 0] = cx
@@ -258,27 +350,48 @@ def _search_range(lo, hi, state_x, centres, alphas, weights, offsets, radii, ins
                 dx = dx0[i]
                 dy = dy0[i]
                 args[i] = (lx0[i] - shift) - a_i * (dy * dy)
-                args[m + i] = -2.0 * a_i * (h * h)
+                args[mp + i] = -2.0 * a_i * (h * h)
                 u = -a_i * h * (2.0 * dx + h)
-                args[2 * m + i] = u if u < 0.0 else 0.0
+                args[2 * mp + i] = u if u < 0.0 else 0.0
                 u = -a_i * h * (h - 2.0 * dx)
-                args[3 * m + i] = u if u < 0.0 else 0.0
+                args[3 * mp + i] = u if u < 0.0 else 0.0
                 u = -a_i * h * (2.0 * dy + h)
-                args[4 * m + i] = u if u < 0.0 else 0.0
+                args[4 * mp + i] = u if u < 0.0 else 0.0
                 u = -a_i * h * (h - 2.0 * dy)
-                args[5 * m + i] = u if u < 0.0 else 0.0
-            vexp(args, ex, tbuf, s1buf, s2buf, 6 * m)
-            _walk_x(xf, xwf, wts, j0, ex[:m], ex[2 * m:3 * m], ex[3 * m:4 * m],
-                    ex[m:2 * m], n, m)
-            _walk_y(yf, k0, ex[4 * m:5 * m], ex[5 * m:], ex[m:2 * m], n, m)
+                args[5 * mp + i] = u if u < 0.0 else 0.0
+            vexp(args, ex, tbuf, s1buf, s2buf, 6 * mp)
+            q2 = ex[mp:2 * mp]
+            walks8(xf, xwf, wpad, j0, ex[:mp], ex[2 * mp:3 * mp], ex[3 * mp:4 * mp], q2)
+            walks8(yf, ywf, ones, k0, ones, ex[4 * mp:5 * mp], ex[5 * mp:], q2)
             low = False
             for j in range(n):
+                nv = 0                       # the valid points of row j, four at a time
                 for k in range(n):
                     if valid[j, k]:
-                        num, den = dot2_lanes(xwf[j], xf[j], yf[k], m)
-                        if den < UNDERFLOW:
-                            low = True
-                        q[j, k] = num / den
+                        ks[nv] = k
+                        nv += 1
+                xwj = xwf[j]
+                xj = xf[j]
+                g = 0
+                while g + 4 <= nv:
+                    ka = ks[g]
+                    kb = ks[g + 1]
+                    kc = ks[g + 2]
+                    kd = ks[g + 3]
+                    na, da, nb, db, nc, dc, nd, dd = dot2_rows4(xwj, xj, yf, ka, kb, kc, kd, m)
+                    if da < UNDERFLOW or db < UNDERFLOW or dc < UNDERFLOW or dd < UNDERFLOW:
+                        low = True
+                    q[j, ka] = na / da
+                    q[j, kb] = nb / db
+                    q[j, kc] = nc / dc
+                    q[j, kd] = nd / dd
+                    g += 4
+                for g in range(g, nv):
+                    k = ks[g]
+                    num, den = dot2_lanes(xwj, xj, yf[k], m)
+                    if den < UNDERFLOW:
+                        low = True
+                    q[j, k] = num / den
             if low:
                 info[1, p] += 1.0
                 _direct_level(c, cen, alp, wts, xs, ys, valid, q, lg)

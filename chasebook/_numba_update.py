@@ -33,7 +33,7 @@ from chasebook.detmath import LOG_2PI
 
 __all__ = ["params", "q_update", "engine_update", "MATH_DIGEST"]
 
-MATH_DIGEST = "cccbf36e69d0b54f71711ca08fd1323e9071d61b65db86a63049b8279e197a2a"
+MATH_DIGEST = "54dbb9726d8facf64424e277b8db7ec2065ff840f0b3b0dc69350d62a766b954"
 """``source_digest("detmath", "_numba_math")`` this module was compiled against (see
 :mod:`chasebook._numba_math`: numba's cache does not track other modules)"""
 

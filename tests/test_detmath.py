@@ -267,3 +267,53 @@ def test_vector_dot_is_the_scalar_lane_order_bit_for_bit():
     for m in list(range(0, 70)) + [50] * 100:
         xw, x, y = rng.standard_normal((3, m)) * np.exp(rng.uniform(-30, 30, (3, m)))
         assert nm.dot2_lanes(xw, x, y, m) == nm.dot2_lanes_scalar(xw, x, y, m), m
+
+
+def test_four_row_dot_is_four_single_dots_bit_for_bit():
+    """The search contracts four valid points of a row at once; each result is bitwise the
+    one-point dot product (the same lanes, only the accumulators are independent)."""
+    rng = np.random.default_rng(9)
+    for m in list(range(0, 70)) + [50] * 50:
+        mp = (m + 7) // 8 * 8
+        xw, x = rng.standard_normal((2, mp)) * np.exp(rng.uniform(-30, 30, (2, mp)))
+        yf = rng.standard_normal((9, mp)) * np.exp(rng.uniform(-30, 30, (9, mp)))
+        rows = [int(r) for r in rng.integers(0, 9, 4)]
+        got = nm.dot2_rows4(xw, x, yf, *rows, m)
+        want = sum((nm.dot2_lanes(xw, x, np.ascontiguousarray(yf[r]), m) for r in rows), ())
+        assert np.array_equal(np.array(got).view(np.int64), np.array(want).view(np.int64)), m
+
+
+def test_vector_walks_are_the_per_unit_walks_bit_for_bit():
+    """The search's factor walks, eight units at a time, give the per-unit walks' bits: random
+    peaks, ratios down to the truncation, NaN, padding to whole blocks."""
+    rng = np.random.default_rng(10)
+    for case in range(300):
+        m = int(rng.integers(1, 80))
+        n = int(rng.integers(2, 12))
+        mp = (m + 7) // 8 * 8
+
+        def draw(power):
+            return rng.random(m) ** rng.integers(1, power)
+
+        j0 = rng.integers(0, n, m)
+        amp, rho, sig, q2 = draw(400), draw(300), draw(300), draw(200)
+        if case % 7 == 0:
+            amp[int(rng.integers(m))] = np.nan
+        w = rng.standard_normal(m)
+        out, outw = np.zeros((n, m)), np.zeros((n, m))
+        _numba_search._walk_x(out, outw, w, j0, amp, rho, sig, q2, n, m)
+        yout = np.zeros((n, m))
+        _numba_search._walk_y(yout, j0, rho, sig, q2, n, m)
+
+        def pad(a):
+            b = np.zeros(mp, dtype=a.dtype)
+            b[:m] = a
+            return b
+
+        vout, voutw, vy, spare = (np.zeros((n, mp)) for _ in range(4))
+        _numba_search.walks8(vout, voutw, pad(w), pad(j0), pad(amp), pad(rho), pad(sig),
+                             pad(q2))
+        ones = np.ones(mp)
+        _numba_search.walks8(vy, spare, ones, pad(j0), ones, pad(rho), pad(sig), pad(q2))
+        for scalar, vector in ((out, vout), (outw, voutw), (yout, vy)):
+            assert np.array_equal(scalar.view(np.int64), vector[:, :m].view(np.int64)), case

@@ -9,7 +9,7 @@ bit for bit.  What is here:
 * scalar :func:`exp`, :func:`log`, :func:`cos_turns`, :func:`sin_turns`, :func:`normal_pair`;
 * :func:`vexp`, the exponential of a whole buffer, written so that LLVM vectorises it (the
   power of two is assembled from the bits of the rounded exponent) and equal bit for bit to
-  :func:`exp` element by element;
+  :func:`exp` element by element; :func:`vlog` likewise for :func:`log`;
 * :func:`pairwise_sum`, NumPy's order of summing a contiguous float64 row (the order of the
   reference's ``np.sum``);
 * :func:`dot2_lanes`, two dot products in eight fixed lanes: lane ``j`` sums the terms
@@ -41,7 +41,7 @@ from numba.core.extending import intrinsic
 from chasebook.detmath import (COS_C, EXP_C, EXP_MAX, EXP_MIN, LN2_HI, LN2_LO, LOG2E, LOG_C,
                                MAGIC, POW2, POW2_OFFSET, SIN_C, SQRT_HALF)
 
-__all__ = ["exp", "log", "cos_turns", "sin_turns", "normal_pair", "vexp", "pairwise_sum",
+__all__ = ["exp", "log", "cos_turns", "sin_turns", "normal_pair", "vexp", "vlog", "pairwise_sum",
            "dot2_lanes", "dot2_lanes_scalar", "dot2_rows4", "splat8", "MAGIC_BITS", "DETMATH_DIGEST", "source_digest"]
 
 DETMATH_DIGEST = "d5e32ef691893162ebe1ebb919e5b8b0b59f5bf3afed8fdcc90bf398a8dc8f16"
@@ -176,6 +176,51 @@ def log(x):
     big_r = z * q
     hfsq = 0.5 * f * f
     return k * LN2_HI - ((hfsq - (s * (hfsq + big_r) + k * LN2_LO)) - f)
+
+
+_MANT_BITS = (1 << 52) - 1
+_HALF_BITS = 1022 << 52                        # exponent field of [1/2, 1)
+_MIN_NORMAL = 2.2250738585072014e-308
+
+
+@_jit
+def vlog(x, out, mbuf, ebuf, k):
+    """out[:k] = log(x[:k]) element by element, bitwise :func:`log`; mbuf and ebuf are float64
+    scratch buffers of at least k elements.  For positive normal finite x the mantissa and
+    exponent of ``math.frexp`` come from the bits (two loops that LLVM vectorises); any other
+    element (zero, negative, subnormal, inf, NaN) is then redone by the scalar :func:`log`."""
+    xb = x.view(np.int64)
+    mb = mbuf.view(np.int64)
+    for i in range(k):
+        b = xb[i]
+        mb[i] = (b & _MANT_BITS) | _HALF_BITS
+        ebuf[i] = float(((b >> 52) & 2047) - 1022)
+    for i in range(k):
+        m = mbuf[i]
+        low = m < SQRT_HALF
+        m = m + m if low else m
+        kf = ebuf[i] - 1.0 if low else ebuf[i]
+        f = m - 1.0
+        s = f / (2.0 + f)
+        z = s * s
+        q = _L11
+        q = q * z + _L10
+        q = q * z + _L9
+        q = q * z + _L8
+        q = q * z + _L7
+        q = q * z + _L6
+        q = q * z + _L5
+        q = q * z + _L4
+        q = q * z + _L3
+        q = q * z + _L2
+        q = q * z + _L1
+        big_r = z * q
+        hfsq = 0.5 * f * f
+        out[i] = kf * LN2_HI - ((hfsq - (s * (hfsq + big_r) + kf * LN2_LO)) - f)
+    for i in range(k):
+        xi = x[i]
+        if not (xi >= _MIN_NORMAL and xi < np.inf):
+            out[i] = log(xi)
 
 
 @_jit

@@ -69,13 +69,14 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.core.extending import intrinsic
 
-from chasebook._numba_math import dot2_lanes, dot2_rows4, exp, log, pairwise_sum, splat8, vexp
+from chasebook._numba_math import (dot2_lanes, dot2_rows4, exp, pairwise_sum, splat8, vexp,
+                                   vlog)
 from chasebook.detmath import LOG_2PI
 from chasebook.mesh import UNDERFLOW, Mesh, StackSearch
 
 __all__ = ["KernelMesh", "kernel_mesh", "search_into", "ngnet_mesh_search_numba", "MATH_DIGEST"]
 
-MATH_DIGEST = "54dbb9726d8facf64424e277b8db7ec2065ff840f0b3b0dc69350d62a766b954"
+MATH_DIGEST = "9c5e8665cbdaceb972ef59141fd94cea8bd4c3f44dffd9ecf86323fc83c87d89"
 """``source_digest("detmath", "_numba_math")`` this module was compiled against (see
 :mod:`chasebook._numba_math`: numba's cache does not track other modules)"""
 
@@ -83,19 +84,20 @@ _TRUNC = 1e-300
 """Walks along an axis stop once the factor is below this (the remaining factors are zero)."""
 
 @njit(cache=True, error_model="numpy")
-def _state_exponent(state_x, centres, alphas, c):
-    """c_i of ``argmax._state_exponent`` for one network, in the same operations."""
+def _state_exponent(state_x, centres, alphas, c, sq, lga, mbuf, ebuf):
+    """c_i of ``argmax._state_exponent`` for one network, in the same operations (sq, lga,
+    mbuf, ebuf: scratch buffers of at least N - 2, M, M, M elements)."""
     m = centres.shape[0]
     n_in = centres.shape[1]
     ns = state_x.shape[0]
-    sq = np.empty(ns)
     half_n = 0.5 * n_in
+    vlog(alphas, lga, mbuf, ebuf, m)
     for i in range(m):
         for d in range(ns):
             diff = state_x[d] - centres[i, d]
             sq[d] = diff * diff
         s = pairwise_sum(sq, 0, ns)
-        c[i] = half_n * (log(alphas[i]) - LOG_2PI) - (0.5 * alphas[i]) * s
+        c[i] = half_n * (lga[i] - LOG_2PI) - (0.5 * alphas[i]) * s
 
 @njit(cache=True, error_model="numpy")
 def _walk_x(out, outw, w, j0, amp, rho, sig, q2, n, m):
@@ -298,11 +300,15 @@ def _search_range(lo, hi, state_x, centres, alphas, weights, offsets, radii, ins
     s2buf = np.empty(6 * mp)
     lg = np.empty(m)
     ks = np.empty(n, dtype=np.int64)
+    sqs = np.empty(centres.shape[2])
+    lga = np.empty(m)
+    mbuf = np.empty(m)
+    ebuf = np.empty(m)
     for p in range(lo, hi):
         cen = centres[p]
         alp = alphas[p]
         wts = weights[p]
-        _state_exponent(state_x[p], cen, alp, c)
+        _state_exponent(state_x[p], cen, alp, c, sqs, lga, mbuf, ebuf)
         for i in range(m):
             ha[i] = 0.5 * alp[i]
             mux[i] = cen[i, nx]

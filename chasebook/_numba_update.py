@@ -27,13 +27,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from chasebook._numba_math import exp, log, pairwise_sum
+from chasebook._numba_math import pairwise_sum, vexp, vlog
 from chasebook.config import ChaseConfig
 from chasebook.detmath import LOG_2PI
 
 __all__ = ["params", "q_update", "engine_update", "MATH_DIGEST"]
 
-MATH_DIGEST = "54dbb9726d8facf64424e277b8db7ec2065ff840f0b3b0dc69350d62a766b954"
+MATH_DIGEST = "9c5e8665cbdaceb972ef59141fd94cea8bd4c3f44dffd9ecf86323fc83c87d89"
 """``source_digest("detmath", "_numba_math")`` this module was compiled against (see
 :mod:`chasebook._numba_math`: numba's cache does not track other modules)"""
 
@@ -57,14 +57,16 @@ _jit = njit(cache=True, error_model="numpy")
 
 @_jit
 def _update_net(x, reward, next_value, final, eta, centres, alphas, weights, prm, diff, sq, act,
-                tmp):
+                tmp, scratch):
     """One Q-learning update of one network (centres (M, N), alphas (M,), weights (M, 1)) in place:
     predict at x, T (eq. 1), d = Q + eta (T - Q), one step of eq. 5 with eqs. 6-8 at the
-    old parameters, alphas floored.  Returns (Q(s, a), T, units floored)."""
+    old parameters, alphas floored.  Returns (Q(s, a), T, units floored).  ``scratch`` is a
+    (4, M) float64 buffer for the vectorised log and exp."""
     m = centres.shape[0]
     n_in = centres.shape[1]
     half_n = 0.5 * n_in
     top = -np.inf
+    vlog(alphas, tmp, scratch[0], scratch[1], m)
     for i in range(m):
         s = 0.0
         for d in range(n_in):
@@ -72,12 +74,13 @@ def _update_net(x, reward, next_value, final, eta, centres, alphas, weights, prm
             diff[i, d] = v
             s += v * v
         sq[i] = s
-        lg = half_n * (log(alphas[i]) - LOG_2PI) - (0.5 * alphas[i]) * s
+        lg = half_n * (tmp[i] - LOG_2PI) - (0.5 * alphas[i]) * s
         act[i] = lg
         if lg > top or lg != lg:        # np.max: NaN wins
             top = lg
     for i in range(m):
-        act[i] = exp(act[i] - top)
+        tmp[i] = act[i] - top
+    vexp(tmp, act, scratch[0], scratch[1], scratch[2], m)
     total = pairwise_sum(act, 0, m)
     for i in range(m):
         act[i] = act[i] / total
@@ -115,9 +118,11 @@ def _q_update(x, rewards, next_value, terminated, eta, centres, alphas, weights,
     sq = np.empty(m)
     act = np.empty(m)
     tmp = np.empty(m)
+    scratch = np.empty((4, m))
     for p in range(p_count):
         q, tg, fl = _update_net(x[p], rewards[p], next_value[p], terminated[p], eta[p],
-                                centres[p], alphas[p], weights[p], prm, diff, sq, act, tmp)
+                                centres[p], alphas[p], weights[p], prm, diff, sq, act, tmp,
+                                scratch)
         q_out[p] = q
         target_out[p] = tg
         floored_out[p] = fl
@@ -133,6 +138,7 @@ def _engine_update(state, actions, reward, next_value, final, eta, centres, alph
     sq = np.empty(m)
     act = np.empty(m)
     tmp = np.empty(m)
+    scratch = np.empty((4, m))
     x = np.empty(n_in)
     for p in range(p_count):
         k = p // 2
@@ -141,7 +147,8 @@ def _engine_update(state, actions, reward, next_value, final, eta, centres, alph
         for d in range(n_in - ns):
             x[ns + d] = actions[p, d]
         q, tg, fl = _update_net(x, reward[k], next_value[p], final[k], eta[k],
-                                centres[p], alphas[p], weights[p], prm, diff, sq, act, tmp)
+                                centres[p], alphas[p], weights[p], prm, diff, sq, act, tmp,
+                                scratch)
         td[k] += abs(tg - q)
         hits[k] += fl
 

@@ -41,7 +41,7 @@ from chasebook.detmath import cos as det_cos
 __all__ = ["params", "step_positions", "observations", "engine_move", "engine_finish",
            "reset_trials", "GEOMETRY_SIZE", "MATH_DIGEST"]
 
-MATH_DIGEST = "54dbb9726d8facf64424e277b8db7ec2065ff840f0b3b0dc69350d62a766b954"
+MATH_DIGEST = "9c5e8665cbdaceb972ef59141fd94cea8bd4c3f44dffd9ecf86323fc83c87d89"
 """``source_digest("detmath", "_numba_math")`` this module was compiled against (see
 :mod:`chasebook._numba_math`: numba's cache does not track other modules)"""
 

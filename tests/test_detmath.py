@@ -317,3 +317,14 @@ def test_vector_walks_are_the_per_unit_walks_bit_for_bit():
         _numba_search.walks8(vy, spare, ones, pad(j0), ones, pad(rho), pad(sig), pad(q2))
         for scalar, vector in ((out, vout), (outw, voutw), (yout, vy)):
             assert np.array_equal(scalar.view(np.int64), vector[:, :m].view(np.int64)), case
+
+
+def test_vector_log_is_the_scalar_log_bit_for_bit():
+    rng = np.random.default_rng(11)
+    x = np.concatenate([np.exp(rng.uniform(-709, 709, 20000)), rng.random(1000) * 1e-308,
+                        [0.0, -0.0, -1.0, np.inf, -np.inf, np.nan, 5e-324, 2.2250738585072014e-308,
+                         1.0, 0.5, detmath.SQRT_HALF, np.nextafter(detmath.SQRT_HALF, 0.0)]])
+    out, mbuf, ebuf = (np.empty_like(x) for _ in range(3))
+    nm.vlog(x, out, mbuf, ebuf, x.shape[0])
+    want = np.array([nm.log(v) for v in x])
+    assert np.array_equal(out.view(np.int64), want.view(np.int64))

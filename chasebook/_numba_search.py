@@ -155,7 +155,6 @@ def _walk_y(out, k0, rho, sig, q2, n, m):
             out[k, i] = e
 
 _V8 = ir.VectorType(ir.DoubleType(), 8)
-_I8 = ir.VectorType(ir.IntType(64), 8)
 
 
 @intrinsic
@@ -164,12 +163,17 @@ def _walks8(typingctx, out, outw, w, j0, amp, rho, sig, q2):
     fast-math flags: the same multiplications, comparisons and selections on each unit's
     values, so every factor has the bits of the per-unit walk.
 
-    The units are padded to ``mp``, a multiple of 8 (the row length of ``out``); w, j0, amp, rho,
-    sig and q2 must hold at least ``mp`` entries.  For each block of eight units, a pass upward
+    The units are padded to ``mp``, a multiple of 8 (the row length of ``out``); w, j0 (the peak
+    rows as float64, so that every comparison is a vector comparison of doubles), amp, rho, sig
+    and q2 must hold at least ``mp`` entries.  For each block of eight units, a pass upward
     over all rows steps the units whose peak row lies below (``j > j0``) and writes every row;
     a pass downward steps the units whose peak row lies above (``j < j0``) and keeps the upward
     value elsewhere, then writes ``outw = out * w``.  Unlike the per-unit walks the loops have
     fixed lengths, so they carry no unpredictable branch."""
+    if not (all(isinstance(a, types.Array) and a.layout == "C" and a.dtype == types.float64
+                for a in (out, outw, w, j0, amp, rho, sig, q2))
+            and out.ndim == outw.ndim == 2):
+        return None
     sig_ = types.void(out, outw, w, j0, amp, rho, sig, q2)
 
     def codegen(context, builder, signature, args):
@@ -191,7 +195,7 @@ def _walks8(typingctx, out, outw, w, j0, amp, rho, sig, q2):
 
         def step(jv, cmp, jj, q):
             """one step of the walk for the lanes where ``jv cmp jj``; returns the value"""
-            moving = builder.icmp_signed(cmp, jv, jj)
+            moving = builder.fcmp_ordered(cmp, jv, jj)
             e = builder.load(e_acc)
             r = builder.load(r_acc)
             en = builder.fmul(e, r)
@@ -205,19 +209,21 @@ def _walks8(typingctx, out, outw, w, j0, amp, rho, sig, q2):
             off = builder.mul(block.index, eight)
             a = load(a_amp, off)
             q = load(a_q2, off)
-            jj = load(a_j0, off, _I8)
+            jj = load(a_j0, off)
             wv = load(a_w, off)
             builder.store(a, e_acc)
             builder.store(load(a_rho, off), r_acc)
             with cgutils.for_range(builder, n) as row:             # upward
                 j = row.index
-                _, value = step(splat8(builder, j, _I8), ">", jj, q)
+                _, value = step(splat8(builder, builder.sitofp(j, ir.DoubleType()), _V8), ">",
+                                jj, q)
                 builder.store(value, ptr(a_out, builder.add(builder.mul(j, mp), off)), align=8)
             builder.store(a, e_acc)
             builder.store(load(a_sig, off), r_acc)
             with cgutils.for_range(builder, n) as row:             # downward
                 j = builder.sub(builder.sub(n, ir.Constant(n.type, 1)), row.index)
-                moving, value = step(splat8(builder, j, _I8), "<", jj, q)
+                moving, value = step(splat8(builder, builder.sitofp(j, ir.DoubleType()), _V8),
+                                     "<", jj, q)
                 at = builder.add(builder.mul(j, mp), off)
                 value = builder.select(moving, value, load(a_out, at))
                 builder.store(value, ptr(a_out, at), align=8)
@@ -288,8 +294,8 @@ def _search_range(lo, hi, state_x, centres, alphas, weights, offsets, radii, ins
     ywf = np.zeros((n, mp))    # (written by the y walk, not used)
     wpad = np.zeros(mp)
     ones = np.ones(mp)
-    j0 = np.zeros(mp, dtype=np.int64)
-    k0 = np.zeros(mp, dtype=np.int64)
+    j0 = np.zeros(mp)          # peak rows, as float64 for the vector comparisons
+    k0 = np.zeros(mp)
     dx0 = np.empty(m)
     dy0 = np.empty(m)
     lx0 = np.empty(m)

@@ -296,6 +296,7 @@ def test_vector_walks_are_the_per_unit_walks_bit_for_bit():
             return rng.random(m) ** rng.integers(1, power)
 
         j0 = rng.integers(0, n, m)
+        j0f = j0.astype(np.float64)
         amp, rho, sig, q2 = draw(400), draw(300), draw(300), draw(200)
         if case % 7 == 0:
             amp[int(rng.integers(m))] = np.nan
@@ -311,10 +312,10 @@ def test_vector_walks_are_the_per_unit_walks_bit_for_bit():
             return b
 
         vout, voutw, vy, spare = (np.zeros((n, mp)) for _ in range(4))
-        _numba_search.walks8(vout, voutw, pad(w), pad(j0), pad(amp), pad(rho), pad(sig),
+        _numba_search.walks8(vout, voutw, pad(w), pad(j0f), pad(amp), pad(rho), pad(sig),
                              pad(q2))
         ones = np.ones(mp)
-        _numba_search.walks8(vy, spare, ones, pad(j0), ones, pad(rho), pad(sig), pad(q2))
+        _numba_search.walks8(vy, spare, ones, pad(j0f), ones, pad(rho), pad(sig), pad(q2))
         for scalar, vector in ((out, vout), (outw, voutw), (yout, vy)):
             assert np.array_equal(scalar.view(np.int64), vector[:, :m].view(np.int64)), case
 

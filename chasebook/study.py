@@ -108,6 +108,14 @@ MAP_GAMMAS = (0.99, 0.996, 0.999, 1.0)
 (eta_0 * 1^t = eta_0 exactly, the same floating-point numbers as ``anneal=False``)"""
 
 MAP_SEEDS = "0-9"
+"""training seeds of every committed table that choices are made on"""
+
+HELDOUT_SEEDS = "10-19"
+"""training seeds of the held-out copy of the map: no choice (the headline cell, the best cell,
+the thresholds) was made on them"""
+
+HELDOUT_EVAL_SEED = 2003
+"""evaluation seed of the held-out copy (every other table is evaluated with seed 2002)"""
 
 RHO_ROW_ETAS = (0.1, 0.3, 1.0)
 """eta_0 of the paper's rho = 0.1 row: the paper's 0.1, and two larger steps (with rho = 0.1
@@ -117,10 +125,14 @@ RHO_ROW_GAMMAS = (0.996, 1.0)
 """schedules of the paper's rho = 0.1 row: the paper's gamma and the constant eta"""
 
 
-def _sweep(config: str, sets: dict[str, str], out: str) -> str:
+def _sweep(config: str, sets: dict[str, str], out: str, seeds: str = MAP_SEEDS,
+           eval_seed: int | None = None) -> str:
     parts = [f"chasebook sweep --config {config}"]
     parts += [f"--set {k}={v}" for k, v in sets.items()]
-    parts += [f"--seeds {MAP_SEEDS}", f"--out _build/sweeps/{out}"]
+    parts += [f"--seeds {seeds}"]
+    if eval_seed is not None:
+        parts += [f"--eval-seed {eval_seed}"]
+    parts += [f"--out _build/sweeps/{out}"]
     return " ".join(parts)
 
 
@@ -134,6 +146,10 @@ TABLES: dict[str, str] = {
     "annealing_map_rho0.1": _sweep("paper", {"eta": _values(RHO_ROW_ETAS),
                                              "gamma": _values(RHO_ROW_GAMMAS)},
                                    "annealing-map-rho0.1"),
+    "annealing_map_heldout": _sweep("headline", {"anneal": "True", "eta": _values(MAP_ETAS),
+                                                 "gamma": _values(MAP_GAMMAS)},
+                                    "annealing-map-heldout", seeds=HELDOUT_SEEDS,
+                                    eval_seed=HELDOUT_EVAL_SEED),
 }
 
 SENSITIVITY: dict[str, tuple[Any, str]] = {
@@ -192,13 +208,22 @@ def schedule_label(gamma: float) -> str:
 
 def map_summary(table, seed: int = 0, max_steps: int = 200):
     """One row per cell of a map table: its axes, ``schedule``, the evaluated steps' mean with
-    a 95 % bootstrap interval (:func:`chasebook.sweep.summarize`, seeded), the capture rate,
-    the collapse count and rate, the number of trials that ever ``learned`` (a training window
-    at or below half the cap ``max_steps``), relapses at 1.5x, 2x and 3x (summed over trials and per
-    trial), the final window's mean and its spread across trials."""
+    its 95 % interval (:data:`chasebook.stats.RECOMMENDED`, bounded by 0 and the cap; the
+    method the coverage simulation chose), the cell's shape (``class``,
+    :func:`chasebook.stats.classify_cell`) and, for cells whose trials split, the collapse count
+    with its exact interval and the mean over the trials that did not fail (``rest_*``,
+    :func:`chasebook.stats.cell_summary`); the capture rate, the collapse count and rate, the
+    number of trials that ever ``learned`` (a training window at or below half the cap
+    ``max_steps``), relapses at 1.5x, 2x and 3x (summed over trials and per trial), the final
+    window's mean and its spread across trials."""
+    from chasebook import stats
     from chasebook.sweep import summarize
 
-    out = summarize(table, "eval_mean_steps", seed=seed)
+    out = summarize(table, "eval_mean_steps", seed=seed, n_boot=2)
+    shaped = stats.cell_summary(table, seed=seed, max_steps=max_steps).set_index("cell")
+    for col in ("ci_low", "ci_high", "class", "collapse_low", "collapse_high", "failed",
+                "rest_mean", "rest_low", "rest_high"):
+        out[col] = shaped.loc[out["cell"], col].to_numpy()
     groups = table.groupby("cell", sort=True)
     out["schedule"] = [schedule_label(g) for g in out["gamma"]]
     out["capture_rate"] = groups["eval_capture_rate"].mean().to_numpy()
@@ -255,13 +280,17 @@ COLLAPSE_LEARNED = 0.5
 (the sweep's collapse flag uses the same rule)"""
 
 
+FAMILY_LEVEL = 0.05
+"""family-wise error rate of every family of comparisons (Holm's procedure within it)"""
+
+
 def _paired(table, column: str, eta: float, gamma: float, reference_gamma: float,
             seed: int) -> dict:
     """Mean over seeds of (cell (eta, gamma) - cell (eta, reference_gamma)) of ``column``
-    (booleans count 0 or 1),
-    paired by seed (both cells start from the same networks and worlds), with its 95 %
-    bootstrap interval (:func:`chasebook.sweep.bootstrap_ci`)."""
-    from chasebook.sweep import bootstrap_ci
+    (booleans count 0 or 1), paired by seed (both cells start from the same networks and
+    worlds), with its 95 % interval (:data:`chasebook.stats.RECOMMENDED`, the method the
+    coverage simulation chose) and the exact sign-flip p-value."""
+    from chasebook import stats
 
     a = table[(table["eta"] == eta) & (table["gamma"] == gamma)].set_index("seed")[column]
     b = table[(table["eta"] == eta) & (table["gamma"] == reference_gamma)].set_index("seed")[
@@ -270,40 +299,43 @@ def _paired(table, column: str, eta: float, gamma: float, reference_gamma: float
         raise ValueError(f"cells eta={eta} gamma={gamma} and gamma={reference_gamma} need the "
                          f"same seeds")
     diff = (a.astype(float) - b.loc[a.index].astype(float)).to_numpy()
-    low, high = bootstrap_ci(diff, seed=seed)
-    return {"mean": float(diff.mean()), "low": low, "high": high, "n": int(diff.size)}
-
-
-def _sign(interval: dict) -> int:
-    """+1 if the interval lies above 0, -1 if below, 0 if it contains 0."""
-    if interval["low"] > 0:
-        return 1
-    if interval["high"] < 0:
-        return -1
-    return 0
+    if np.all(diff == diff[0]):
+        low = high = float(diff[0])
+    else:
+        low, high = stats.mean_interval(diff, seed=seed)
+    return {"mean": float(diff.mean()), "low": low, "high": high, "n": int(diff.size),
+            "p": stats.sign_flip_test(diff)}
 
 
 def annealing_effects(table, seed: int = 0, max_steps: int = 200):
     """Each annealed cell of a map table against the constant-eta cell of the same eta_0
-    (gamma = 1), paired by seed.
+    (gamma = 1), paired by seed; every verdict Holm-adjusted within its family (all the pairs
+    of the table, one family per measure, at :data:`FAMILY_LEVEL`).
 
-    One row per (eta, gamma < 1): the paired difference (annealed - constant) of the evaluated
-    steps and of the relapses per trial at 1.5x, 2x and 3x, each a mean with a 95 % bootstrap
-    interval; the collapse counts of both; and two verdicts:
+    One row per (eta, gamma < 1): the paired differences (annealed - constant) of the evaluated
+    steps, of the relapses per trial at 1.5x, 2x and 3x and of the collapsed trials, each a
+    mean with a 95 % interval (:data:`chasebook.stats.RECOMMENDED`); the collapse counts of
+    both; the measures of :func:`chasebook.stats.stability_effects` (collapses, paired by seed,
+    exact McNemar; relapses at 2x counted only among trials that learned and did not collapse,
+    where a relapse can happen), with raw and adjusted p-values; and the verdicts:
 
     ``stability``
-        ``"more stable"`` if annealing has fewer collapsed trials (the paired difference's
-        interval below 0), or fewer relapses with the interval below 0 at *every* threshold,
-        and neither measure says the opposite; ``"less stable"`` the other way round;
+        ``"more stable"`` if annealing is lower on one of the two measures after adjustment
+        and higher on none, ``"less stable"`` the other way, ``"mixed"`` if both,
         ``"not comparable"`` when no constant-step trial ever learned (no training window at
         or below half the cap ``max_steps``: a trial that never learned cannot relapse or
-        collapse); else ``"no clear difference"`` (within the noise, a conclusion that flips
-        with the threshold, or the two measures disagreeing);
+        collapse); else ``"no clear difference"``; ``stability_unadjusted`` the same rule on the
+        raw p-values;
     ``performance``
-        ``"better"`` / ``"worse"`` if the evaluated steps' interval lies below / above 0
-        (fewer / more steps to capture with annealing), else ``"no clear difference"``.
+        ``"better"`` / ``"worse"`` if the evaluated steps are lower / higher with annealing,
+        Holm-adjusted sign-flip p at most :data:`FAMILY_LEVEL`, else ``"no clear difference"``;
+        ``performance_unadjusted`` on the raw p.
+
+    ``attrs["family_size"]`` is the number of pairs (each measure's family).
     """
     import pandas as pd
+
+    from chasebook import stats
 
     rows = []
     etas = sorted(set(table["eta"]))
@@ -316,34 +348,57 @@ def annealing_effects(table, seed: int = 0, max_steps: int = 200):
                 continue
             row = {"eta": eta, "gamma": gamma, "schedule": schedule_label(gamma)}
             steps = _paired(table, "eval_mean_steps", eta, gamma, 1.0, seed)
-            row.update({f"steps_diff{k}": v for k, v in
-                        (("", steps["mean"]), ("_low", steps["low"]),
-                         ("_high", steps["high"]))})
-            signs = []
+            row.update({"steps_diff": steps["mean"], "steps_diff_low": steps["low"],
+                        "steps_diff_high": steps["high"], "steps_p": steps["p"],
+                        "n": steps["n"]})
             for col in RELAPSE_COLUMNS:
                 d = _paired(table, col, eta, gamma, 1.0, seed)
                 row.update({f"{col}_diff": d["mean"], f"{col}_diff_low": d["low"],
                             f"{col}_diff_high": d["high"]})
-                signs.append(_sign(d))
             row["collapses_annealed"] = int(annealed["collapsed"].sum())
             row["collapses_constant"] = int(constant["collapsed"].sum())
             lost = _paired(table, "collapsed", eta, gamma, 1.0, seed)
             row.update({"collapsed_diff": lost["mean"], "collapsed_diff_low": lost["low"],
                         "collapsed_diff_high": lost["high"]})
-            relapse = (-1 if all(s < 0 for s in signs) else 1 if all(s > 0 for s in signs)
-                       else 0)
-            votes = {relapse, _sign(lost)} - {0}
-            row["stability"] = ("more stable" if votes == {-1} else
-                                "less stable" if votes == {1} else "no clear difference")
-            # a constant step that never learned has nothing to lose: no relapse, no collapse
-            row["constant_learned"] = int(np.sum(constant["best_window_steps"]
-                                                 <= COLLAPSE_LEARNED * max_steps))
-            if row["constant_learned"] == 0:
-                row["stability"] = "not comparable"
-            row["performance"] = {-1: "better", 1: "worse", 0: "no clear difference"}[
-                _sign(steps)]
             rows.append(row)
-    return pd.DataFrame(rows)
+    out = pd.DataFrame(rows)
+    if not len(out):
+        return out
+    learned = COLLAPSE_LEARNED * max_steps
+    stab = stats.stability_effects(table, learned_steps=learned, level=FAMILY_LEVEL)
+    raw = stats.stability_effects(table, learned_steps=learned, adjust=None,
+                                  level=FAMILY_LEVEL)
+    keep = ["collapse_p", "collapse_p_adj", "relapse_pairs", "relapse_diff", "relapse_p",
+            "relapse_p_adj", "constant_learned", "stability"]
+    out = out.merge(stab[["eta", "gamma"] + keep], on=["eta", "gamma"], how="left")
+    out = out.merge(raw[["eta", "gamma", "stability"]].rename(
+        columns={"stability": "stability_unadjusted"}), on=["eta", "gamma"], how="left")
+    out["steps_p_holm"] = stats.holm(out["steps_p"].to_numpy())
+
+    def perf(p, diff):
+        return ("no clear difference" if p > FAMILY_LEVEL else
+                "better" if diff < 0 else "worse")
+
+    out["performance"] = [perf(p, d) for p, d in zip(out["steps_p_holm"], out["steps_diff"])]
+    out["performance_unadjusted"] = [perf(p, d) for p, d in zip(out["steps_p"],
+                                                                out["steps_diff"])]
+    out.attrs["family_size"] = len(out)
+    return out
+
+
+def pooled_map(names=("annealing_map", "annealing_map_heldout")):
+    """The committed map tables of the same grid stacked (seeds 0-9 and the held-out seeds
+    10-19 by default), for comparisons fixed before either was run: twenty trials per cell."""
+    import pandas as pd
+
+    tables = [load_table(n) for n in names]
+    cells = {tuple(sorted(set(zip(t["cell"], t["cell_name"])))) for t in tables}
+    if len(cells) != 1:
+        raise ValueError(f"tables {names} are not of the same grid")
+    out = pd.concat(tables, ignore_index=True)
+    if out.duplicated(["cell", "seed"]).any():
+        raise ValueError(f"tables {names} share (cell, seed) pairs")
+    return out.sort_values(["cell", "seed"], kind="stable").reset_index(drop=True)
 
 
 # ------------------------------------------------------------------------- learning curves
@@ -436,18 +491,28 @@ def _cells_text(frame) -> str:
 
 def verdicts(table, cells, rho_cells, effects, *, heuristic: float, random_steps: float,
              fig7: dict, headline_eta: float, headline_gamma: float, paper_eta: float = 0.1,
-             paper_gamma: float = 0.996, seed: int = 0) -> list[dict]:
+             paper_gamma: float = 0.996, seed: int = 0, heldout_cells=None,
+             cooperation=None, fig7_pursuit=None) -> list[dict]:
     """A verdict on each claim of the paper, computed from the committed tables.
 
     Each entry: ``claim`` (the paper's words, paraphrased), ``criterion`` (the book's own
     criterion, not the paper's), ``evidence`` (the number with its interval), ``holds_for``
     (the cells or situations where the criterion is met) and ``verdict``: ``"reproduced"``,
-    ``"partly"`` or ``"not reproduced"``.
+    ``"partly"`` or ``"not reproduced"``.  ``heldout_cells`` (a :func:`map_summary` of trials
+    that took no part in choosing the headline) supplies the headline's number when given;
+    ``effects`` is :func:`annealing_effects` (Holm-adjusted verdicts).  With ``cooperation``
+    (the comparisons of :func:`chasebook.cooperation.cooperation_tables`) the cooperation
+    claim is judged on coordination that a capture does not force (the time to surround,
+    against two independent pursuers); with ``fig7_pursuit``
+    (:func:`chasebook.fig7.fig7_against_pursuit`) the Fig. 7 claim is judged against pure
+    pursuit rather than against chance.
     """
-    from chasebook.sweep import bootstrap_ci
+    from chasebook import stats
 
     out = []
-    head = cell_of(cells, eta=headline_eta, gamma=headline_gamma)
+    head = cell_of(heldout_cells if heldout_cells is not None else cells, eta=headline_eta,
+                   gamma=headline_gamma)
+    head_where = "held-out seeds" if heldout_cells is not None else "the map's seeds"
     paper = cell_of(rho_cells, eta=paper_eta, gamma=paper_gamma)
 
     # 1. learning to capture
@@ -461,11 +526,13 @@ def verdicts(table, cells, rho_cells, effects, *, heuristic: float, random_steps
         "claim": "both chasers learn to capture the prey (§3.4, Fig. 3)",
         "criterion": "book's criterion: upper end of the 95 % interval of the evaluated steps "
                      "within 3 × the heuristic's and at most a tenth of the random chasers'",
-        "evidence": f"headline cell {head['mean']:.1f} [{head['ci_low']:.1f}, "
+        "evidence": f"headline configuration ({head_where}, {int(head['n'])} trials) "
+                    f"{head['mean']:.1f} [{head['ci_low']:.1f}, "
                     f"{head['ci_high']:.1f}] steps; the paper's configuration "
                     f"{paper['mean']:.1f} [{paper['ci_low']:.1f}, {paper['ci_high']:.1f}]; "
                     f"heuristic {heuristic:.1f}, random {random_steps:.1f}",
-        "holds_for": f"{len(ok1)} of {len(cells)} cells at ρ = 1; {len(ok01)} of "
+        "holds_for": f"{len(ok1)} of {len(cells)} cells at ρ = 1 ({int(cells['n'].min())} "
+                     f"trials each); {len(ok01)} of "
                      f"{len(rho_cells)} at ρ = 0.1 ({_cells_text(ok01)})",
         "verdict": ("reproduced" if head_ok and paper_ok else "partly" if head_ok or len(ok01)
                     else "not reproduced"),
@@ -475,19 +542,44 @@ def verdicts(table, cells, rho_cells, effects, *, heuristic: float, random_steps
     # 2. cooperation from both sides
     rows = table[(table["eta"] == headline_eta) & (table["gamma"] == headline_gamma)]
     rate = rows["eval_capture_rate"].to_numpy(dtype=float)
-    low, high = bootstrap_ci(rate, seed=seed)
-    out.append({
-        "claim": "the two chasers cooperate and attack the prey from both sides (§3.1, §3.4)",
-        "criterion": "book's criterion: a capture needs both chasers in the zone, on opposite "
-                     f"sides (case 1); lower end of the 95 % interval of the evaluated capture "
-                     f"rate at least {CAPTURE_CRITERION:g}",
-        "evidence": f"headline cell: capture rate {rate.mean():.3f} [{low:.3f}, {high:.3f}] "
-                    f"over {rate.size} trials",
-        "holds_for": "the headline configuration" if low >= CAPTURE_CRITERION else "—",
-        "verdict": ("reproduced" if low >= CAPTURE_CRITERION else
-                    "partly" if rate.mean() >= 0.5 else "not reproduced"),
-        "capture_low": low,
-    })
+    low, high = ((float(rate[0]),) * 2 if np.all(rate == rate[0]) else
+                 stats.mean_interval(rate, seed=seed, bounds=(0.0, 1.0)))
+    if cooperation is None:
+        out.append({
+            "claim": "the two chasers cooperate and attack the prey from both sides (§3.1, "
+                     "§3.4)",
+            "criterion": "book's criterion: a capture needs both chasers in the zone, on "
+                         "opposite sides (case 1); lower end of the 95 % interval of the "
+                         f"evaluated capture rate at least {CAPTURE_CRITERION:g}",
+            "evidence": f"headline cell: capture rate {rate.mean():.3f} [{low:.3f}, "
+                        f"{high:.3f}] over {rate.size} trials",
+            "holds_for": "the headline configuration" if low >= CAPTURE_CRITERION else "—",
+            "verdict": ("reproduced" if low >= CAPTURE_CRITERION else
+                        "partly" if rate.mean() >= 0.5 else "not reproduced"),
+            "capture_low": low,
+        })
+    else:
+        comp = cooperation.set_index(["measure", "comparison"])
+        key = ("time_to_surround", "learned - independent pursuers")
+        c = comp.loc[key]
+        more = c["verdict"].startswith("more")
+        out.append({
+            "claim": "the two chasers cooperate and attack the prey from both sides (§3.1, "
+                     "§3.4)",
+            "criterion": "book's criterion: every capture is two-sided by the reward rule, "
+                         "so the claim is judged on what a capture does not force: the trained "
+                         "pair closes in around the prey (steps from both chasers being one "
+                         "move from the zone to the capture) faster than two independent "
+                         "pursuers that each head straight for the prey, Welch test, Holm over "
+                         f"{int(c['family_size'])} comparisons",
+            "evidence": f"capture rate {rate.mean():.3f} [{low:.3f}, {high:.3f}]; time to "
+                        f"surround, trained − independent pursuers {c['mean']:+.1f} "
+                        f"[{c['low']:+.1f}, {c['high']:+.1f}] steps (Holm p "
+                        f"{c['p_holm']:.3g})",
+            "holds_for": "the headline configuration" if more else "—",
+            "verdict": "reproduced" if more else "not reproduced",
+            "capture_low": low,
+        })
 
     # 3. annealing stabilises learning
     more = effects[effects["stability"] == "more stable"]
@@ -495,11 +587,14 @@ def verdicts(table, cells, rho_cells, effects, *, heuristic: float, random_steps
     out.append({
         "claim": "annealing the learning coefficient stabilises learning (§2.4, Figs. 3-4)",
         "criterion": "book's criterion: against the constant step of the same η₀, paired by "
-                     "seed, annealing has fewer collapsed trials, or fewer relapses at 1.5 ×, "
-                     "2 × and 3 × alike, with the 95 % interval below 0, and neither measure "
-                     "says the opposite",
+                     "seed, annealing has fewer collapsed trials (exact McNemar test) or fewer "
+                     "relapses at 2 × among the trials that learned and held on (sign-flip "
+                     f"test), Holm-adjusted over the {len(effects)} pairs per measure at "
+                     f"{FAMILY_LEVEL:g}, and neither measure says the opposite",
         "evidence": f"more stable in {len(more)} of {len(effects)} (η₀, γ) pairs at ρ = 1, "
-                    f"less stable in {len(less)}",
+                    f"less stable in {len(less)} ({int(effects['n'].min())} trials per cell; "
+                    f"without the adjustment: more stable in "
+                    f"{int((effects['stability_unadjusted'] == 'more stable').sum())})",
         "holds_for": _cells_text(more),
         "verdict": ("reproduced" if len(more) == len(effects) else "partly" if len(more)
                     else "not reproduced"),
@@ -508,36 +603,63 @@ def verdicts(table, cells, rho_cells, effects, *, heuristic: float, random_steps
 
     # 4. Fig. 7 directions
     above = [name for name, c in fig7.items() if c["above_chance"]]
-    out.append({
-        "claim": "chaser B's best move is west, south and east in situations B-1, B-2, B-3 "
-                 "(Figs. 6-7)",
-        "criterion": f"book's criterion: the rate of trials whose greedy move lies within "
-                     f"±{FIG7_WITHIN:.0f}° of the paper's direction has a 95 % Wilson interval "
-                     f"above the chance rate {100 * FIG7_CHANCE:.0f} %",
-        "evidence": "; ".join(f"{name}: {c['within']} of {c['trials']} "
-                              f"[{100 * c['low']:.0f}, {100 * c['high']:.0f}] %"
-                              for name, c in fig7.items()),
-        "holds_for": ", ".join(above) or "none",
-        "verdict": ("reproduced" if len(above) == len(fig7) else "partly" if above
-                    else "not reproduced"),
-        "situations_above": above,
-    })
+    chance_text = "; ".join(f"{name}: {c['within']} of {c['trials']} "
+                            f"[{100 * c['low']:.0f}, {100 * c['high']:.0f}] %"
+                            for name, c in fig7.items())
+    if fig7_pursuit is None:
+        out.append({
+            "claim": "chaser B's best move is west, south and east in situations B-1, B-2, "
+                     "B-3 (Figs. 6-7)",
+            "criterion": f"book's criterion: the rate of trials whose greedy move lies within "
+                         f"±{FIG7_WITHIN:.0f}° of the paper's direction has a 95 % Wilson "
+                         f"interval above the chance rate {100 * FIG7_CHANCE:.0f} %",
+            "evidence": chance_text,
+            "holds_for": ", ".join(above) or "none",
+            "verdict": ("reproduced" if len(above) == len(fig7) else "partly" if above
+                        else "not reproduced"),
+            "situations_above": above,
+        })
+    else:
+        fam = fig7_pursuit[fig7_pursuit["in_family"]]
+        beyond = list(fam.loc[fam["verdict"].str.startswith("towards"), "situation"])
+        out.append({
+            "claim": "chaser B's best move is west, south and east in situations B-1, B-2, "
+                     "B-3 (Figs. 6-7)",
+            "criterion": "book's criterion: where moving straight at the prey would not already "
+                         f"do it ({', '.join(fam['situation'])}), B's greedy move lies closer "
+                         "to the paper's direction than pure pursuit does, paired over the "
+                         f"trials (sign-flip test, Holm over {len(fam)} situations); within "
+                         f"±{FIG7_WITHIN:.0f}° against a {100 * FIG7_CHANCE:.0f} % chance "
+                         "rate shown beside",
+            "evidence": "; ".join(f"{r['situation']}: {r['mean_difference_deg']:+.1f}° "
+                                  f"[{r['low']:+.1f}, {r['high']:+.1f}] closer to the paper "
+                                  f"than pursuit (Holm p {r['p_holm']:.2f})"
+                                  for _, r in fam.iterrows())
+                        + f"; within ±{FIG7_WITHIN:.0f}°: {chance_text}",
+            "holds_for": ", ".join(beyond) or "none",
+            "verdict": ("reproduced" if len(beyond) == len(fam) else "partly" if beyond
+                        else "not reproduced"),
+            "situations_above": above, "situations_beyond_pursuit": beyond,
+        })
     return out
 
 
 # ----------------------------------------------------------------------------- sensitivity
-def sensitivity_summary(reference, flipped: dict, seed: int = 0):
+def sensitivity_summary(reference, flipped: dict, seed: int = 0, max_steps: float = 200):
     """One row per flipped open choice against the reference trials (the headline cell of the
-    map, the same seeds): the alternative's evaluated steps (mean, 95 % bootstrap interval),
-    the paired difference alternative - reference with its interval, the collapse count, and
-    ``matters``: whether the difference's interval excludes 0.
+    map, the same seeds): the alternative's evaluated steps (mean, 95 % interval by
+    :data:`chasebook.stats.RECOMMENDED`, bounded by 0 and the cap), the paired difference
+    alternative - reference with its interval and exact sign-flip ``p``, ``p_holm`` adjusted
+    by Holm's procedure over the family of all the flips (``family_size``), the collapse count,
+    and ``matters``: the adjusted p at most :data:`FAMILY_LEVEL` (``matters_unadjusted``: the
+    raw p).
 
     ``reference`` is the table of the reference trials; ``flipped`` maps a field name to the
     table of its one-cell sweep.
     """
     import pandas as pd
 
-    from chasebook.sweep import bootstrap_ci
+    from chasebook import stats
 
     ref = reference.set_index("seed")
     rows = []
@@ -547,15 +669,21 @@ def sensitivity_summary(reference, flipped: dict, seed: int = 0):
             raise ValueError(f"sensitivity table {field!r} has seeds {sorted(alt.index)}, the "
                              f"reference {sorted(ref.index)}")
         values = alt["eval_mean_steps"].to_numpy(dtype=float)
-        diff = values - ref.loc[alt.index, "eval_mean_steps"].to_numpy(dtype=float)
-        low, high = bootstrap_ci(values, seed=seed)
-        dlow, dhigh = bootstrap_ci(diff, seed=seed)
+        base = ref.loc[alt.index, "eval_mean_steps"].to_numpy(dtype=float)
+        low, high = stats.mean_interval(values, seed=seed, bounds=(0, max_steps))
+        d = stats.paired_difference(values, base, seed=seed,
+                                    bounds=(-max_steps, max_steps))
         value = SENSITIVITY[field][0] if field in SENSITIVITY else table[field].iloc[0]
         rows.append({"field": field, "alternative": value,
                      "meaning": SENSITIVITY.get(field, (None, ""))[1], "n": int(values.size),
                      "mean": float(values.mean()), "ci_low": low, "ci_high": high,
-                     "diff": float(diff.mean()), "diff_low": dlow, "diff_high": dhigh,
-                     "collapses": int(alt["collapsed"].sum()),
-                     "capture_rate": float(alt["eval_capture_rate"].mean()),
-                     "matters": bool(dlow > 0 or dhigh < 0)})
-    return pd.DataFrame(rows)
+                     "diff": d["mean"], "diff_low": d["low"], "diff_high": d["high"],
+                     "p": d["p"], "collapses": int(alt["collapsed"].sum()),
+                     "capture_rate": float(alt["eval_capture_rate"].mean())})
+    out = pd.DataFrame(rows)
+    if len(out):
+        out["p_holm"] = stats.holm(out["p"].to_numpy())
+        out["family_size"] = len(out)
+        out["matters"] = out["p_holm"] <= FAMILY_LEVEL
+        out["matters_unadjusted"] = out["p"] <= FAMILY_LEVEL
+    return out

@@ -76,16 +76,38 @@ def test_map_summary_counts_and_intervals():
     assert s.loc[1, "ci_low"] == s.loc[1, "ci_high"] == 20.0
 
 
-def test_annealing_effects_pairs_by_seed_and_needs_all_thresholds():
-    # annealing: 5 fewer steps in every trial, fewer relapses in every trial
-    t = _table({(0.5, 0.99): [10, 20, 30, 40], (0.5, 1.0): [15, 25, 35, 45]},
-               relapses={(0.5, 0.99): [0, 1, 0, 1], (0.5, 1.0): [3, 4, 3, 4]})
+def test_annealing_effects_pairs_by_seed_and_adjusts_within_the_family():
+    # annealing: 5 fewer steps in every one of 8 trials, fewer relapses in every trial
+    steps = [10, 20, 30, 40, 12, 22, 32, 42]
+    t = _table({(0.5, 0.99): steps, (0.5, 1.0): [v + 5 for v in steps]},
+               relapses={(0.5, 0.99): [0, 1] * 4, (0.5, 1.0): [3, 4] * 4})
     e = study.annealing_effects(t).iloc[0]
     assert e["steps_diff"] == -5 and e["steps_diff_low"] == e["steps_diff_high"] == -5
+    assert e["steps_p"] == e["steps_p_holm"] == 2 / 256     # a family of one
     assert e["performance"] == "better" and e["stability"] == "more stable"
-    # one threshold disagreeing makes it 'no clear difference'
-    t.loc[(t["gamma"] == 0.99), "relapses_3x"] = 9
-    assert study.annealing_effects(t).iloc[0]["stability"] == "no clear difference"
+    # a second pair with no effect doubles the smallest adjusted p (Holm over 2)
+    t2 = _table({(0.5, 0.99): steps, (0.5, 1.0): [v + 5 for v in steps],
+                 (0.8, 0.99): steps, (0.8, 1.0): steps},
+                relapses={(0.5, 0.99): [0, 1] * 4, (0.5, 1.0): [3, 4] * 4})
+    e2 = study.annealing_effects(t2).set_index("eta")
+    assert e2.loc[0.5, "steps_p_holm"] == 2 * 2 / 256 and e2.attrs["family_size"] == 2
+    assert e2.loc[0.8, "performance"] == "no clear difference"
+    # four pairs are too few for any exact test to reach 0.05: no verdict from noise
+    small = _table({(0.5, 0.99): [10, 20, 30, 40], (0.5, 1.0): [15, 25, 35, 45]})
+    e3 = study.annealing_effects(small).iloc[0]
+    assert e3["steps_p"] == 0.125 and e3["performance"] == "no clear difference"
+
+
+def test_relapses_count_only_where_a_relapse_is_possible():
+    """A collapsed trial sits at the cap and cannot relapse: it leaves the relapse measure."""
+    steps = [10, 20, 30, 40, 12, 22, 32, 42]
+    t = _table({(0.5, 0.99): steps, (0.5, 1.0): steps},
+               relapses={(0.5, 0.99): [5] * 8, (0.5, 1.0): [0] * 8},
+               collapsed={(0.5, 0.99): [True] * 8})
+    t.loc[t["gamma"] == 0.99, "eval_capture_rate"] = 0.0     # learned, then lost it all
+    e = study.annealing_effects(t).iloc[0]
+    assert e["relapse_pairs"] == 0 and np.isnan(e["relapse_diff"])   # no relapse counted
+    assert e["collapses_annealed"] == 8 and e["stability"] == "less stable"   # the collapses
 
 
 def test_choose_headline_changes_only_on_evidence():
@@ -115,7 +137,12 @@ def test_gamma_one_is_the_constant_step_bit_for_bit():
 
 def test_commands_name_the_tables():
     assert set(study.TABLES) == {"annealing_map", "annealing_map_rho0.1",
+                                 "annealing_map_heldout",
                                  *(f"sensitivity_{f}" for f in study.SENSITIVITY)}
     for name, command in study.TABLES.items():
-        assert command.startswith("chasebook sweep ") and "--seeds 0-9" in command
+        seeds = "--seeds 10-19" if name == "annealing_map_heldout" else "--seeds 0-9"
+        assert command.startswith("chasebook sweep ") and seeds in command
+    held = study.TABLES["annealing_map_heldout"]
+    assert f"--eval-seed {study.HELDOUT_EVAL_SEED}" in held and study.HELDOUT_EVAL_SEED != 2002
+    assert held.split("--seeds")[0] == study.TABLES["annealing_map"].split("--seeds")[0]
     assert math.isclose(study.MAP_GAMMAS[-1], 1.0)

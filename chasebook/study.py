@@ -520,7 +520,7 @@ def verdicts(table, cells, rho_cells, effects, *, heuristic: float, random_steps
         return frame[(frame["ci_high"] <= 3 * heuristic) & (10 * frame["ci_high"] <= random_steps)]
 
     ok1, ok01 = meets(cells), meets(rho_cells)
-    head_ok = bool(head["cell"] in set(ok1["cell"]))
+    head_ok = bool(head["ci_high"] <= 3 * heuristic and 10 * head["ci_high"] <= random_steps)
     paper_ok = bool(paper["cell"] in set(ok01["cell"]))
     out.append({
         "claim": "both chasers learn to capture the prey (§3.4, Fig. 3)",

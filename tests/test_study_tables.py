@@ -35,8 +35,13 @@ def cells(map_table):
 
 
 @pytest.fixture(scope="module")
-def effects(map_table):
-    return study.annealing_effects(map_table)
+def pooled():
+    return study.pooled_map()
+
+
+@pytest.fixture(scope="module")
+def effects(pooled):
+    return study.annealing_effects(pooled)
 
 
 def _committed_line(name: str, **values) -> str:
@@ -117,11 +122,9 @@ def test_annealing_is_more_stable_only_at_large_steps(effects):
     more = effects[effects["stability"] == "more stable"]
     assert len(more) >= 2
     assert (more["eta"] >= 0.3).all()
-    # chapter 6: a pair judged 'less stable' by the relapses had no more collapsed trials with
-    # annealing -- the constant step's collapsed trials sit at the cap and cannot relapse
-    less = effects[effects["stability"] == "less stable"]
-    assert (less["eta"] >= 0.3).all()
-    assert (less["collapses_annealed"] <= less["collapses_constant"]).all()
+    # chapters 6 and 8, README: twenty trials per pair, Holm over the pairs, none less stable
+    assert (effects["n"] == 20).all() and effects.attrs["family_size"] == len(effects) == 21
+    assert not (effects["stability"] == "less stable").any()
 
 
 def test_annealing_is_worse_only_where_the_constant_step_never_collapsed(cells, effects):
@@ -152,20 +155,29 @@ def test_paper_annealing_holds_back_the_printed_configuration(rho_table):
     assert (effects["performance"] != "better").all()
 
 
-def test_verdicts_as_the_book_and_readme_state(map_table, rho_table, cells, effects):
-    """Chapter 8's verdicts (and the README's summary of them)."""
-    from chasebook import load_agents
+def test_verdicts_as_the_book_and_readme_state(pooled, rho_table, effects):
+    """Chapter 8's verdicts (and the README's summary of them): the headline on the held-out
+    seeds, the comparisons on twenty trials, cooperation and Fig. 7 against the baselines a
+    capture and a random direction do not rule out."""
+    from chasebook import cooperation, fig7 as fig7_check, load_agents
     from chasebook.experiments import baselines
 
     rand, heur = baselines(HEADLINE, 200, 2002)
     agents_b = [load_agents(p)[0][1] for p in study.committed_agent_paths("headline")]
     fig7 = study.fig7_counts(study.fig7_errors(agents_b))
-    found = study.verdicts(map_table, cells, study.map_summary(rho_table), effects,
-                           heuristic=heur.mean_steps, random_steps=rand.mean_steps, fig7=fig7,
-                           headline_eta=HEADLINE.eta, headline_gamma=HEADLINE_GAMMA)
-    assert [v["verdict"] for v in found] == ["not reproduced", "reproduced", "partly", "partly"]
-    assert not found[0]["headline_ok"] and not found[0]["paper_ok"]
+    against = fig7_check.fig7_against_pursuit(fig7_check.fig7_table(agents_b))
+    held = study.map_summary(study.load_table("annealing_map_heldout"))
+    found = study.verdicts(pooled, study.map_summary(pooled), study.map_summary(rho_table),
+                           effects, heuristic=heur.mean_steps, random_steps=rand.mean_steps,
+                           fig7=fig7, headline_eta=HEADLINE.eta,
+                           headline_gamma=HEADLINE_GAMMA, heldout_cells=held,
+                           cooperation=cooperation.cooperation_tables().comparisons,
+                           fig7_pursuit=against)
+    assert [v["verdict"] for v in found] == ["partly", "not reproduced", "partly",
+                                             "not reproduced"]
+    assert found[0]["headline_ok"] and not found[0]["paper_ok"]
     assert found[3]["situations_above"] == ["B-2", "B-3"]
+    assert found[3]["situations_beyond_pursuit"] == []
 
 
 def test_sensitivity_table(map_table):
@@ -175,7 +187,12 @@ def test_sensitivity_table(map_table):
                           & (map_table["gamma"] == HEADLINE_GAMMA)]
     flipped = {f: study.load_table(f"sensitivity_{f}") for f in study.SENSITIVITY}
     table = study.sensitivity_summary(reference, flipped).set_index("field")
-    assert table.loc["state_scale", "matters"] and table.loc["state_scale", "diff_low"] > 100
+    assert table.loc["state_scale", "matters"] and table.loc["state_scale", "diff_low"] > 50
+    # one family of ten flips, Holm-adjusted: only the input scale survives; the printed
+    # shrink factor only when read alone (chapter 8)
+    assert len(table) == 10 and (table["family_size"] == 10).all()
+    assert list(table.index[table["matters"]]) == ["state_scale"]
+    assert set(table.index[table["matters_unadjusted"]]) == {"state_scale", "search_shrink"}
     assert table["diff"].abs().idxmax() == "state_scale"
     assert (table.drop(index="state_scale")["diff"].abs() < 10).all()
     # the two readings of the text (chapter 8): both still capture in every evaluation

@@ -485,6 +485,20 @@ CAPTURE_CRITERION = 0.9
 interval of the evaluated capture rate at least this"""
 
 
+def cell_text(row) -> str:
+    """A :func:`map_summary` row in words: the mean with its interval, or, for a cell whose
+    trials split (class ``bimodal``), how many failed and the mean of the others, since no
+    interval of the mean holds its coverage there (chapter 8)."""
+    if row["class"] != "bimodal":
+        return f"{row['mean']:.1f} [{row['ci_low']:.1f}, {row['ci_high']:.1f}] steps"
+    text = f"{int(row['failed'])} of {int(row['n'])} trials fail"
+    if row["failed"] < row["n"]:
+        text += f", the others {row['rest_mean']:.1f} steps"
+        if np.isfinite(row["rest_low"]):
+            text += f" [{row['rest_low']:.1f}, {row['rest_high']:.1f}]"
+    return text
+
+
 def _cells_text(frame) -> str:
     return ", ".join(f"η₀ = {r['eta']:g} {r['schedule']}" for _, r in frame.iterrows()) or "none"
 
@@ -527,9 +541,7 @@ def verdicts(table, cells, rho_cells, effects, *, heuristic: float, random_steps
         "criterion": "book's criterion: upper end of the 95 % interval of the evaluated steps "
                      "within 3 × the heuristic's and at most a tenth of the random chasers'",
         "evidence": f"headline configuration ({head_where}, {int(head['n'])} trials) "
-                    f"{head['mean']:.1f} [{head['ci_low']:.1f}, "
-                    f"{head['ci_high']:.1f}] steps; the paper's configuration "
-                    f"{paper['mean']:.1f} [{paper['ci_low']:.1f}, {paper['ci_high']:.1f}]; "
+                    f"{cell_text(head)}; the paper's configuration: {cell_text(paper)}; "
                     f"heuristic {heuristic:.1f}, random {random_steps:.1f}",
         "holds_for": f"{len(ok1)} of {len(cells)} cells at ρ = 1 ({int(cells['n'].min())} "
                      f"trials each); {len(ok01)} of "

@@ -9,7 +9,7 @@ from matplotlib.figure import Figure
 from chasebook.plotting._common import COLUMN_WIDTH, legible
 from chasebook.plotting._sweep import plot_sweep_heatmap
 
-__all__ = ["plot_annealing_map", "plot_relapse_maps", "plot_cell_curves"]
+__all__ = ["plot_annealing_map", "plot_cell_trials", "plot_relapse_maps", "plot_cell_curves"]
 
 WIDTH = COLUMN_WIDTH
 """inches: every figure of this module fits the book's text column"""
@@ -56,7 +56,7 @@ def plot_annealing_map(summary, *, title: str | None = None) -> Figure:
     ax1, ax2 = fig.subplots(2, 1)
     plot_sweep_heatmap(summary, "schedule", "eta", annotate="ci", ax=ax1,
                        label="evaluated steps to capture (mean of trials)",
-                       title="evaluated steps, mean [95 % bootstrap interval]")
+                       title="evaluated steps, mean [95 % interval]")
     etas, gammas, collapses = _grid(summary, "collapses")
     _, _, n = _grid(summary, "n")
     learned = _grid(summary, "learned")[2] if "learned" in summary else n
@@ -130,6 +130,49 @@ def plot_cell_curves(curves: dict, *, window: int = 10, title: str | None = None
     for ax in axes[::cols]:
         ax.set_ylabel(f"steps (mean of {window} episodes)")
     axes[0].legend(loc="upper right", fontsize="small")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+@legible
+def plot_cell_trials(table, summary, *, cap: float = 200, title: str | None = None) -> Figure:
+    """Every trial of the map: its evaluated steps, one panel per schedule, eta_0 along x,
+    collapsed trials marked; cells whose trials split between learning and failing (class
+    ``bimodal`` of ``summary``) are shaded, since their mean describes no trial.
+
+    ``table`` is the per-trial map table (``eta``, ``gamma``, ``seed``, ``eval_mean_steps``,
+    ``collapsed``), ``summary`` its :func:`chasebook.study.map_summary`.
+    """
+    schedules = sorted(set(summary["schedule"]))
+    etas = sorted(set(summary["eta"]))
+    fig = Figure(figsize=(WIDTH, 3.2), layout="constrained")
+    axes = fig.subplots(1, len(schedules), sharey=True)
+    axes = np.atleast_1d(axes)
+    by_schedule = {s: g for s, g in summary.groupby("schedule")}
+    for ax, schedule in zip(axes, schedules):
+        cells = by_schedule[schedule]
+        for _, cell in cells.iterrows():
+            x0 = etas.index(cell["eta"])
+            rows = table[(table["eta"] == cell["eta"]) & (table["gamma"] == cell["gamma"])]
+            rows = rows.sort_values("seed")
+            k = len(rows)
+            xs = x0 + (np.arange(k) - (k - 1) / 2) * (0.6 / max(k, 1))
+            ys = rows["eval_mean_steps"].to_numpy(dtype=float)
+            lost = rows["collapsed"].to_numpy(dtype=bool)
+            if cell["class"] == "bimodal":
+                ax.axvspan(x0 - 0.45, x0 + 0.45, color="0.9", zorder=0)
+            ax.scatter(xs[~lost], ys[~lost], s=9, color="C0", zorder=2)
+            ax.scatter(xs[lost], ys[lost], s=16, marker="x", color="C3", zorder=3)
+        ax.set_xticks(range(len(etas)))
+        ax.set_xticklabels([f"{e:g}" for e in etas], fontsize=7)
+        ax.set_xlabel(r"$\eta_0$")
+        ax.set_title(schedule, fontsize=9)
+        ax.set_ylim(0, cap * 1.04)
+    axes[0].set_ylabel("evaluated steps (each trial)")
+    axes[-1].scatter([], [], s=9, color="C0", label="trial")
+    axes[-1].scatter([], [], s=16, marker="x", color="C3", label="collapsed")
+    axes[-1].legend(fontsize=7, loc="upper left")
     if title:
         fig.suptitle(title)
     return fig

@@ -163,6 +163,8 @@ BUILDERS = {
         {0: np.ones((3, 20)), 1: np.full((3, 20), 2.0), 2: np.zeros((2, 20))},
         {0: "eta=0.1 anneal=False", 1: "eta=0.1 anneal=True", 2: "eta=1 anneal=True"}),
     "plot_annealing_map": lambda t: plotting.plot_annealing_map(_map_summary(), title="map"),
+    "plot_cell_trials": lambda t: plotting.plot_cell_trials(_map_table(), _map_summary(),
+                                                            title="trials"),
     "plot_relapse_maps": lambda t: plotting.plot_relapse_maps(_map_summary(), title="relapses"),
     "plot_cell_curves": lambda t: plotting.plot_cell_curves(
         {"constant step, headline η₀\nη₀ = 0.1, constant": np.full((3, 20), 20.0),
@@ -173,10 +175,16 @@ BUILDERS = {
 }
 
 
+def _map_table():
+    from chasebook import study
+
+    return study.load_table("annealing_map")
+
+
 def _map_summary():
     from chasebook import study
 
-    return study.map_summary(study.load_table("annealing_map"))
+    return study.map_summary(_map_table())
 
 
 def test_every_public_plotting_function_is_checked():

@@ -165,14 +165,14 @@ def plot_cell_trials(table, summary, *, cap: float = 200, title: str | None = No
             ax.scatter(xs[~lost], ys[~lost], s=9, color="C0", zorder=2)
             ax.scatter(xs[lost], ys[lost], s=16, marker="x", color="C3", zorder=3)
         ax.set_xticks(range(len(etas)))
-        ax.set_xticklabels([f"{e:g}" for e in etas], fontsize=7)
+        ax.set_xticklabels([f"{e:g}" for e in etas], fontsize=7, rotation=90)
         ax.set_xlabel(r"$\eta_0$")
         ax.set_title(schedule, fontsize=9)
         ax.set_ylim(0, cap * 1.04)
     axes[0].set_ylabel("evaluated steps (each trial)")
-    axes[-1].scatter([], [], s=9, color="C0", label="trial")
-    axes[-1].scatter([], [], s=16, marker="x", color="C3", label="collapsed")
-    axes[-1].legend(fontsize=7, loc="upper left")
+    handles = [axes[0].scatter([], [], s=9, color="C0", label="trial"),
+               axes[0].scatter([], [], s=16, marker="x", color="C3", label="collapsed")]
+    fig.legend(handles=handles, loc="outside lower center", ncols=2, fontsize=8)
     if title:
         fig.suptitle(title)
     return fig

@@ -92,16 +92,30 @@ class BookIndex:
         n_exercises = n_figures = 0
         pending_label = None
         current: str | None = None  # the directive being read (code cells included)
+        figure_meta = False  # inside a code cell's ``mystnb: figure:`` metadata
         for line in lines:
             opener = DIRECTIVE_OPEN.match(line)
             if opener:
                 current = opener.group("name")
+                figure_meta = False
                 if current == "exercise":
                     n_exercises += 1
                 continue
             if re.fullmatch(r"[`:]{3,}\s*", line):
                 current = None
                 continue
+            if current == "code-cell":
+                # a code cell's output made a numbered figure by its MyST-NB metadata
+                if re.fullmatch(r"\s+figure:\s*", line):
+                    figure_meta = True
+                    continue
+                named = re.match(r"^\s+name:\s*(\S+)\s*$", line)
+                if figure_meta and named:
+                    n_figures += 1
+                    self.targets[named.group(1)] = Target("figure", stem,
+                                                          f"Fig. {prefix}{n_figures}")
+                    figure_meta = False
+                    continue
             option = re.match(r"^:(label|name):\s*(\S+)", line)
             if current and option:
                 if current == "exercise" and option.group(1) == "label":

@@ -50,6 +50,7 @@ book: install
 	  rm -rf _build/.jupyter_cache; \
 	fi; \
 	mkdir -p _build && echo "$$h" > _build/.package-hash
+	$(PY) tools/site_downloads.py
 	$(VENV)/bin/jupyter-book build . $(JB_FLAGS)
 
 # Debian's Chromium for the browser test (playwright drives it; it never downloads a browser).

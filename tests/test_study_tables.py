@@ -8,6 +8,8 @@ the book's own cells) instead of silently changing the text.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -178,6 +180,13 @@ def test_verdicts_as_the_book_and_readme_state(pooled, rho_table, effects):
     assert found[0]["headline_ok"] and not found[0]["paper_ok"]
     assert found[3]["situations_above"] == ["B-2", "B-3"]
     assert found[3]["situations_beyond_pursuit"] == []
+    # the landing page states the same verdicts
+    intro = (Path(__file__).resolve().parents[1] / "book" / "intro.md").read_text()
+    words = {"partly": "partly reproduced", "not reproduced": "not reproduced",
+             "reproduced": "reproduced"}
+    for claim, v in zip(("Learning to capture", "Cooperation from both sides",
+                         "Annealing stabilises learning", "Fig. 7's directions"), found):
+        assert f"**{claim}: {words[v['verdict']]}" in intro, claim
 
 
 def test_sensitivity_table(map_table):

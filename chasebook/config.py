@@ -237,7 +237,9 @@ class ChaseConfig:
 
     @classmethod
     def paper(cls, **changes: Any) -> "ChaseConfig":
-        """The configuration as printed in §3.4 (our documented defaults where it is silent)."""
+        """The configuration of §3.4: as printed, with the documented defaults where the paper
+        is silent and one erratum corrected (``search_shrink`` 0.25, where §3.3 prints 0.05:
+        with 0.05 the finer circles leave most of the disc unreachable)."""
         return cls(**changes)
 
     @classmethod

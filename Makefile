@@ -83,6 +83,13 @@ test: book chromium
 	$(PY) -m chasebook.bench --quick
 	$(PY) -m chasebook.bench --sweep --quick
 
+# the quick layer: unit, property and fuzz tests without building the book (the tests that
+# need the built book or Chromium skip); minutes instead of the full suite's twenty
+test-unit: install
+	CHASEBOOK_QUICK=1 $(PY) -m pytest tests --hypothesis-profile=$(HYPOTHESIS_PROFILE) \
+	  -p no:cacheprovider --ignore=tests/test_cross_machine.py \
+	  --ignore=tests/test_dask_heterogeneous.py
+
 test-notebooks: install
 	$(PY) tools/notebooks.py $(NBVAL_DIR)
 	CHASEBOOK_QUICK=1 $(PY) -m pytest $(NBVAL_DIR) --nbval-lax --nbval-current-env -p no:cacheprovider

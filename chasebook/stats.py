@@ -308,7 +308,14 @@ def _intervals(x: np.ndarray, methods, level: float, counts: np.ndarray | None) 
             var = np.maximum(np.einsum("rn,bn->rb", xc * xc, counts) / n - bm * bm,
                              0.0) * n / (n - 1)
             se = np.sqrt(var / n)
-            tstar = np.where(se > tol, bm / np.where(se > tol, se, 1.0),
+            # a resample that drew one value only has no spread: decided on the values
+            # themselves (exact, and the same after any shift or scaling of the data), not on
+            # its computed spread, which rounding leaves a little above zero
+            picked = counts[None, :, :] > 0
+            top = np.where(picked, x[:, None, :], -np.inf).max(axis=2)
+            bottom = np.where(picked, x[:, None, :], np.inf).min(axis=2)
+            spread = (top > bottom) & (se > 0.0)
+            tstar = np.where(spread, bm / np.where(spread, se, 1.0),
                              np.where(np.abs(bm) <= tol, 0.0, np.sign(bm) * _BIG))
             tstar = np.clip(tstar, -_BIG, _BIG)
             srt_t = np.sort(tstar, axis=1)

@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from chasebook import stats as S
@@ -151,6 +151,7 @@ def test_bca_and_studentized_follow_the_textbook(method, level):
 @settings(max_examples=25)
 @given(st.lists(st.floats(-50, 50), min_size=3, max_size=12), st.floats(0.1, 10),
        st.floats(-100, 100), st.sampled_from(S.METHODS))
+@example([0.0, 0.0, 1.0], 1.0, 2.0, "studentized")   # resamples of one value: no spread
 def test_intervals_move_with_the_data(values, scale, shift, method):
     x = np.array(values)
     if np.ptp(x) < 1e-3:

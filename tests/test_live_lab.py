@@ -232,7 +232,7 @@ def test_markdown_renders_numbers_not_roles(page):
     # an inline expression that was never evaluated shows its source
     assert "glued(" not in text, "inline expressions left unevaluated: " + \
         ", ".join(re.findall(r"glued\([^)]*\)", text)[:5])
-    frames = re.search(r"The (\d+) frames take (\d+) kB", text)
+    frames = re.search(r"The (\d+) frames of Fig\. 7\.\d+ take (\d+) kB", text)
     assert frames, "the explorer's frame count and size are not rendered as numbers"
     assert re.search(r"Exercise 7\.1", text), "exercises are not shown as 'Exercise 7.k'"
     assert "Tamakoshi and Ishii [2002]" in text, "the citation is not rendered as author-year text"

@@ -165,6 +165,9 @@ BUILDERS = {
     "plot_annealing_map": lambda t: plotting.plot_annealing_map(_map_summary(), title="map"),
     "plot_cell_trials": lambda t: plotting.plot_cell_trials(_map_table(), _map_summary(),
                                                             title="trials"),
+    "plot_verdict_map": lambda t: plotting.plot_verdict_map(
+        __import__("chasebook.study", fromlist=["x"]).annealing_effects(_map_table()),
+        title="verdicts"),
     "plot_relapse_maps": lambda t: plotting.plot_relapse_maps(_map_summary(), title="relapses"),
     "plot_cell_curves": lambda t: plotting.plot_cell_curves(
         {"constant step, headline η₀\nη₀ = 0.1, constant": np.full((3, 20), 20.0),

@@ -9,7 +9,8 @@ from matplotlib.figure import Figure
 from chasebook.plotting._common import COLUMN_WIDTH, legible
 from chasebook.plotting._sweep import plot_sweep_heatmap
 
-__all__ = ["plot_annealing_map", "plot_cell_trials", "plot_relapse_maps", "plot_cell_curves"]
+__all__ = ["plot_annealing_map", "plot_cell_trials", "plot_verdict_map", "plot_relapse_maps",
+           "plot_cell_curves"]
 
 WIDTH = COLUMN_WIDTH
 """inches: every figure of this module fits the book's text column"""
@@ -173,6 +174,57 @@ def plot_cell_trials(table, summary, *, cap: float = 200, title: str | None = No
     handles = [axes[0].scatter([], [], s=9, color="C0", label="trial"),
                axes[0].scatter([], [], s=16, marker="x", color="C3", label="collapsed")]
     fig.legend(handles=handles, loc="outside lower center", ncols=2, fontsize=8)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+_PERFORMANCE = {"better": 0, "no clear difference": 1, "worse": 2}
+_STABILITY = {"more stable": 0, "no clear difference": 1, "mixed": 1, "less stable": 2,
+              "not comparable": 3}
+
+
+@legible
+def plot_verdict_map(effects, *, title: str | None = None) -> Figure:
+    """The verdicts of :func:`chasebook.study.annealing_effects` as two maps over eta_0 x
+    schedule: the evaluated steps (better / no clear difference / worse with annealing, the
+    paired difference written in) and the stability (more stable / no clear difference /
+    less stable / not comparable), each after the adjustment for the family."""
+    from matplotlib.colors import ListedColormap
+
+    etas = sorted(set(effects["eta"]))
+    gammas = sorted(set(effects["gamma"]))
+    perf = np.full((len(etas), len(gammas)), np.nan)
+    stab = np.full_like(perf, np.nan)
+    diff = np.full_like(perf, np.nan)
+    words = {}
+    for _, e in effects.iterrows():
+        i, j = etas.index(e["eta"]), gammas.index(e["gamma"])
+        perf[i, j] = _PERFORMANCE[e["performance"]]
+        stab[i, j] = _STABILITY[e["stability"]]
+        diff[i, j] = e["steps_diff"]
+        words[i, j] = e["stability"]
+    fig = Figure(figsize=(WIDTH, 0.45 * len(etas) + 1.6), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2, sharey=True)
+    green, grey, red, white = "#7fbf7f", "#e6e6e6", "#e08080", "#ffffff"
+    ax1.imshow(perf, cmap=ListedColormap([green, grey, red]), vmin=-0.5, vmax=2.5,
+               aspect="auto")
+    ax2.imshow(stab, cmap=ListedColormap([green, grey, red, white]), vmin=-0.5, vmax=3.5,
+               aspect="auto")
+    short = {"more stable": "more", "no clear difference": "–", "mixed": "mixed",
+             "less stable": "less", "not comparable": "n/c"}
+    for (i, j), word in words.items():
+        d = float(np.round(diff[i, j]))
+        ax1.text(j, i, f"{d:+.0f}" if d else "0", ha="center", va="center", fontsize=8)
+        ax2.text(j, i, short[word], ha="center", va="center", fontsize=8)
+    for ax in (ax1, ax2):
+        ax.set_xticks(range(len(gammas)))
+        ax.set_xticklabels([f"γ = {g:g}" for g in gammas], fontsize=8)
+        ax.set_xlabel("annealing schedule")
+    _eta_ticks(ax1, etas)
+    ax1.set_title("evaluated steps, annealed − constant\n(green: fewer, red: more)", fontsize=9)
+    ax2.set_title("stability with annealing\n(more / – / less; n/c: constant never learned)",
+                  fontsize=9)
     if title:
         fig.suptitle(title)
     return fig

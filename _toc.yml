@@ -16,4 +16,5 @@ parts:
       - file: book/08_reproduction_notes
   - caption: Back matter
     chapters:
+      - file: book/notation
       - file: book/bibliography

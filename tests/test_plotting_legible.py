@@ -165,6 +165,7 @@ BUILDERS = {
     "plot_annealing_map": lambda t: plotting.plot_annealing_map(_map_summary(), title="map"),
     "plot_cell_trials": lambda t: plotting.plot_cell_trials(_map_table(), _map_summary(),
                                                             title="trials"),
+    "plot_forest": lambda t: plotting.plot_forest(_sensitivity(), title="flips"),
     "plot_verdict_map": lambda t: plotting.plot_verdict_map(
         __import__("chasebook.study", fromlist=["x"]).annealing_effects(_map_table()),
         title="verdicts"),
@@ -176,6 +177,15 @@ BUILDERS = {
     "plot_explorer_frame": lambda t: plotting.plot_explorer_frame(
         explorer_frame(t[0], resolution=11)),
 }
+
+
+def _sensitivity():
+    from chasebook import study
+
+    table = _map_table()
+    reference = table[(table["eta"] == 0.1) & (table["gamma"] == 1.0)]
+    return study.sensitivity_summary(reference, {f: study.load_table(f"sensitivity_{f}")
+                                                 for f in ("state_scale", "search_shrink")})
 
 
 def _map_table():

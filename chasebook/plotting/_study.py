@@ -9,8 +9,8 @@ from matplotlib.figure import Figure
 from chasebook.plotting._common import COLUMN_WIDTH, legible
 from chasebook.plotting._sweep import plot_sweep_heatmap
 
-__all__ = ["plot_annealing_map", "plot_cell_trials", "plot_verdict_map", "plot_relapse_maps",
-           "plot_cell_curves"]
+__all__ = ["plot_annealing_map", "plot_cell_trials", "plot_verdict_map", "plot_forest",
+           "plot_relapse_maps", "plot_cell_curves"]
 
 WIDTH = COLUMN_WIDTH
 """inches: every figure of this module fits the book's text column"""
@@ -227,4 +227,32 @@ def plot_verdict_map(effects, *, title: str | None = None) -> Figure:
                   fontsize=9)
     if title:
         fig.suptitle(title)
+    return fig
+
+
+@legible
+def plot_forest(summary, *, title: str | None = None) -> Figure:
+    """The open-choice flips of :func:`chasebook.study.sensitivity_summary` as a forest plot:
+    per flip, the paired change of the evaluated steps with its 95 % interval, filled where the
+    change matters after the adjustment for the family, open where it does not; the axis is
+    linear within ±10 steps and logarithmic beyond, so one large change does not hide the rest.
+    """
+    rows = summary.sort_values("diff", key=np.abs).reset_index(drop=True)
+    fig = Figure(figsize=(WIDTH, 0.32 * len(rows) + 1.2), layout="constrained")
+    ax = fig.subplots()
+    y = np.arange(len(rows))
+    ax.axvline(0.0, color="0.4", lw=0.8)
+    for k, r in rows.iterrows():
+        ax.plot([r["diff_low"], r["diff_high"]], [k, k], color="C0", lw=1.5)
+        ax.plot([r["diff"]], [k], "o", color="C0",
+                markerfacecolor="C0" if r["matters"] else "white", markersize=6)
+    ax.set_yticks(y)
+    ax.set_yticklabels(rows["field"], fontsize=8)
+    ax.set_xscale("symlog", linthresh=10)
+    ax.set_xlabel("change of the evaluated steps, flipped − headline (95 % interval)")
+    handles = [ax.plot([], [], "o", color="C0", label="matters after the adjustment")[0],
+               ax.plot([], [], "o", color="C0", markerfacecolor="white", label="does not")[0]]
+    fig.legend(handles=handles, loc="outside lower center", ncols=2, fontsize=8)
+    if title:
+        ax.set_title(title)
     return fig

@@ -152,13 +152,16 @@ def test_bca_and_studentized_follow_the_textbook(method, level):
 @given(st.lists(st.floats(-50, 50), min_size=3, max_size=12), st.floats(0.1, 10),
        st.floats(-100, 100), st.sampled_from(S.METHODS))
 @example([0.0, 0.0, 1.0], 1.0, 2.0, "studentized")   # resamples of one value: no spread
+@example([0.0, 0.0, 1.0], 1.875, 0.0, "studentized")  # ... and an end near the t* clip
 def test_intervals_move_with_the_data(values, scale, shift, method):
     x = np.array(values)
     if np.ptp(x) < 1e-3:
         return
     lo, hi = S.mean_interval(x, method, n_boot=300, seed=1)
     lo2, hi2 = S.mean_interval(scale * x + shift, method, n_boot=300, seed=1)
-    tol = 1e-6 * (1 + abs(shift) + scale * np.abs(x).max())
+    # absolute on the data's scale, and relative to the interval's own size (a sample with
+    # ties can send the bootstrap-t's ends out to its clip of 1e12 standard errors)
+    tol = 1e-6 * (1 + abs(shift) + scale * np.abs(x).max()) + 1e-12 * max(abs(lo2), abs(hi2))
     assert lo <= hi
     assert lo2 == pytest.approx(scale * lo + shift, abs=tol)
     assert hi2 == pytest.approx(scale * hi + shift, abs=tol)

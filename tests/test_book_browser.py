@@ -63,9 +63,10 @@ MIN_FIGURES = {
     "book/03_ngnet": 7,
     "book/04_argmax": 5,
     "book/05_chase_task": 9,
-    "book/06_learning": 11,
+    "book/06_learning": 13,
     "book/07_q_function": 4,
-    "book/08_reproduction_notes": 0,
+    "book/08_reproduction_notes": 1,
+    "book/notation": 0,
     "book/bibliography": 0,
 }
 

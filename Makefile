@@ -152,3 +152,13 @@ lab: install
 
 clean:
 	rm -rf _build .pytest_cache
+
+# What deep RL makes of the chase (chasebook.drl, work in progress): PPO, SAC and
+# shared-parameter PPO beside the NGnet learner on the grid chasebook.drl.GRID, one row per run
+# (resumable). Needs the extra [drl], installed here when missing; PyTorch runs on one thread
+# per worker.
+.PHONY: drl
+DRL_ARGS ?= --workers 2
+drl: install
+	@$(PY) -c "import stable_baselines3" 2>/dev/null || $(PY) -m pip install --quiet -e ".[drl]"
+	nice -n 19 $(PY) -m chasebook.drl run $(DRL_ARGS)

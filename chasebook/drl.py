@@ -79,7 +79,7 @@ from chasebook.config import ChaseConfig
 __all__ = ["ALGORITHMS", "PARTNERS", "VARIANTS", "Cell", "GRID", "QUICK_GRID", "EVAL_EPISODES",
            "EVAL_SEED", "COLUMNS", "KEY", "RunSpec", "grid_runs", "potential", "shaping_reward",
            "shaped_env", "vec_shaping", "ngnet_partner", "evaluate_learner", "run_one",
-           "run_grid", "read_rows", "summary", "references", "main"]
+           "run_grid", "read_rows", "SEED_METHOD", "summary", "references", "main"]
 
 CONFIG = ChaseConfig.headline()
 """the task and the NGnet learner's configuration: the book's headline configuration (the task
@@ -162,14 +162,14 @@ GRID: tuple[Cell, ...] = (
     + _cells("shared_ppo", ("shared",), ("base", "shaped"), (0, 1), 100_000)
     + _cells("ngnet", ("ngnet",), ("base",), (0, 1), NGNET_EPISODES)
     + _cells("ppo", ("ngnet",), ("base",), (0, 1), 100_000))
-"""the committed grid (``chasebook/data/drl_runs.csv``), sized to about 40 minutes on two
-busy cores: PPO 100 k steps (5x the NGnet learner's 20 k or so) beside the heuristic (3 seeds
-unchanged, 2 in each variant) and beside the trained partner (2 seeds); shared PPO 100 k
-agent-steps x 2 seeds, unshaped and shaped; SAC 20 k steps x 2 seeds beside the heuristic (one
-gradient step per environment step makes SAC about 20 times slower per step than PPO here;
+"""the committed grid (``chasebook/data/drl_runs.csv``), sized to fit about 40 minutes on two
+shared cores, in the order it runs: SAC 20 k steps x 2 seeds beside the heuristic (one
+gradient step per environment step makes SAC about ten times slower per step than PPO here;
 20 k is the NGnet learner's experience, and off-policy SAC is the sample-efficient one); the
-NGnet learner's 1000 episodes x 2 seeds, in every variant beside the heuristic and unchanged
-beside the trained partner"""
+NGnet learner's 1000 episodes x 2 seeds beside the heuristic, in every variant; PPO 100 k steps
+(5x the NGnet learner's 20 k or so) beside the heuristic, 3 seeds unchanged and 2 in each
+variant; shared PPO 100 k agent-steps x 2 seeds, unshaped and shaped; the NGnet learner and PPO
+unchanged beside the trained partner, 2 seeds each"""
 
 QUICK_GRID: tuple[Cell, ...] = (
     _cells("ppo", ("heuristic", "ngnet"), ("base", "shaped"), (0,), 2048)
@@ -597,13 +597,23 @@ def run_grid(path, grid=GRID, *, workers: int = 1, log=print) -> list[dict[str, 
 
 
 # ------------------------------------------------------------------------------- summaries
+SEED_METHOD = "t"
+"""the interval of a cell's mean over its seeds: Student's t.  The book's bootstrap
+(:data:`chasebook.stats.RECOMMENDED`) was chosen for 10 or 20 trials; with 2 or 3 seeds there
+are only 3 or 10 distinct resamples, and tied ones make the bootstrap-t unbounded"""
+
+
 def summary(rows, config: ChaseConfig = CONFIG) -> list[dict[str, Any]]:
-    """Per cell (algorithm, partner, variant, budget), in table order: seeds; mean steps over
-    seeds with :func:`chasebook.stats.mean_interval` (:data:`chasebook.stats.RECOMMENDED`,
-    clipped to [0, cap]; NaN with one seed); the capture rate over all evaluation episodes of
-    the cell with its Wilson interval; captures seen in training (mean per run) and the share
-    of training steps that paid -0.2."""
-    from chasebook.stats import RECOMMENDED, mean_interval, wilson_interval
+    """Per cell (algorithm, partner, variant, budget), in table order: seeds; the seeds that
+    learned (the lower end of the Wilson interval of their own capture rate at least
+    :data:`chasebook.study.CAPTURE_CRITERION`, the book's criterion); mean steps over seeds
+    with :func:`chasebook.stats.mean_interval` by :data:`SEED_METHOD`, clipped to [0, cap]
+    (NaN with one seed); the capture rate over all evaluation episodes of the cell with its
+    Wilson interval (episodes, not seeds: read it beside ``seeds_learned``); captures seen in
+    training (mean per run), the share of training steps that paid -0.2 and the mean wall time
+    of training."""
+    from chasebook.stats import mean_interval, wilson_interval
+    from chasebook.study import CAPTURE_CRITERION
 
     if isinstance(rows, (str, Path)):
         rows = read_rows(rows)
@@ -615,13 +625,15 @@ def summary(rows, config: ChaseConfig = CONFIG) -> list[dict[str, Any]]:
     out = []
     for (algorithm, partner, variant, budget), group in cells.items():
         steps = np.array([r["eval_mean_steps"] for r in group], dtype=float)
-        lo, hi = (mean_interval(steps, RECOMMENDED, bounds=(0.0, config.max_steps))
+        lo, hi = (mean_interval(steps, SEED_METHOD, bounds=(0.0, config.max_steps))
                   if steps.size > 1 else (math.nan, math.nan))
         k = int(sum(r["eval_captures"] for r in group))
         n = int(sum(r["eval_episodes"] for r in group))
         c_lo, c_hi = wilson_interval(k, n)
+        learned = sum(wilson_interval(r["eval_captures"], r["eval_episodes"])[0]
+                      >= CAPTURE_CRITERION for r in group)
         out.append({"algorithm": algorithm, "partner": partner, "variant": variant,
-                    "budget": budget, "seeds": len(group),
+                    "budget": budget, "seeds": len(group), "seeds_learned": int(learned),
                     "mean_steps": float(steps.mean()), "mean_steps_low": lo,
                     "mean_steps_high": hi, "eval_captures": k, "eval_episodes": n,
                     "capture_rate": k / n, "capture_low": c_lo, "capture_high": c_hi,
@@ -665,14 +677,16 @@ def _write_dicts(path: Path, rows) -> None:
 
 def _format(cells) -> str:
     lines = [f"{'algorithm':11s} {'partner':9s} {'variant':11s} {'budget':>7s} {'n':>2s}  "
-             f"{'mean steps [95% CI]':24s} {'capture rate [Wilson]':24s} {'train capt.':>11s}"]
+             f"{'learned':>7s}  {'mean steps [95% t]':24s} {'capture rate [Wilson]':24s} "
+             f"{'train capt.':>11s} {'train s':>7s}"]
     for c in cells:
         lines.append(f"{c['algorithm']:11s} {c['partner']:9s} {c['variant']:11s} "
-                     f"{c['budget']:>7d} {c['seeds']:>2d}  "
+                     f"{c['budget']:>7d} {c['seeds']:>2d} {c['seeds_learned']:>7d}  "
                      f"{c['mean_steps']:6.1f} [{c['mean_steps_low']:5.1f}, "
                      f"{c['mean_steps_high']:5.1f}]    "
                      f"{c['capture_rate']:5.3f} [{c['capture_low']:.3f}, "
-                     f"{c['capture_high']:.3f}]  {c['train_captures_per_run']:11.1f}")
+                     f"{c['capture_high']:.3f}]  {c['train_captures_per_run']:11.1f} "
+                     f"{c['train_seconds_per_run']:7.0f}")
     return "\n".join(lines)
 
 

@@ -14,6 +14,7 @@ parts:
       - file: book/06_learning
       - file: book/07_q_function
       - file: book/08_reproduction_notes
+      - file: book/09_deep_rl
   - caption: Back matter
     chapters:
       - file: book/notation

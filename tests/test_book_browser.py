@@ -66,6 +66,7 @@ MIN_FIGURES = {
     "book/06_learning": 13,
     "book/07_q_function": 4,
     "book/08_reproduction_notes": 1,
+    "book/09_deep_rl": 0,
     "book/notation": 0,
     "book/bibliography": 0,
 }

@@ -74,6 +74,7 @@ from typing import Any
 
 import numpy as np
 
+from chasebook.chase import vector_norm
 from chasebook.config import ChaseConfig
 
 __all__ = ["ALGORITHMS", "PARTNERS", "VARIANTS", "Cell", "GRID", "QUICK_GRID", "EVAL_EPISODES",
@@ -227,7 +228,7 @@ def potential(obs, world_size: float = CONFIG.world_size) -> np.ndarray:
     """``Phi(s) = -|prey - self| / L`` of observations ``(..., 4)`` (``[prey - self, other -
     self]``, minimal images): in ``[-1/sqrt(2), 0]``."""
     obs = np.asarray(obs, dtype=np.float64)
-    return -np.hypot(obs[..., 0], obs[..., 1]) / world_size
+    return -vector_norm(obs[..., :2]) / world_size
 
 
 def shaping_reward(obs, next_obs, terminated, beta: float = CONFIG.beta,

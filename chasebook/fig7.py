@@ -39,6 +39,7 @@ import numpy as np
 
 from chasebook import detmath
 from chasebook.baselines import heuristic_policy
+from chasebook.chase import vector_norm
 from chasebook.config import ChaseConfig
 from chasebook.io import load_agents
 from chasebook.qlearning import QAgent
@@ -211,7 +212,7 @@ def _q(agent_b: QAgent, obs: np.ndarray, actions: np.ndarray) -> np.ndarray:
 def _patch(centre: np.ndarray, h: float, max_move: float) -> np.ndarray:
     """The zoom around ``centre``: radii over +-h (clipped to [0, max_move]) times angles over
     +-h / radius (the whole circle near the centre), :data:`REFINE_POINTS` each."""
-    r0 = float(math.hypot(centre[0], centre[1]))
+    r0 = float(vector_norm(centre))
     radii = np.linspace(max(0.0, r0 - h), min(max_move, r0 + h), REFINE_POINTS)
     theta0 = _angle(centre) if r0 > 0 else 0.0
     half = math.pi if r0 <= h else min(math.pi, h / r0)
@@ -326,8 +327,8 @@ def fig7_table(agents_b, points: int = DENSE_POINTS, tolerance: float = MISS_TOL
             row = {"situation": name, "trial": trial,
                    "mesh_direction_deg": math.degrees(found.mesh_direction),
                    "dense_direction_deg": math.degrees(found.direction),
-                   "mesh_radius": float(np.hypot(*found.mesh_action)),
-                   "dense_radius": float(np.hypot(*found.action)),
+                   "mesh_radius": float(vector_norm(found.mesh_action)),
+                   "dense_radius": float(vector_norm(found.action)),
                    "mesh_q": found.mesh_value, "dense_q": found.value,
                    "q_gap": found.value - found.mesh_value, "q_range": found.q_range,
                    "mesh_missed": bool(found.value - found.mesh_value > tolerance)}

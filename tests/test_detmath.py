@@ -196,7 +196,8 @@ def test_recorded_source_digests_are_current():
 CORE = ("config", "mesh", "detmath", "ngnet", "chase", "argmax", "baselines", "qlearning",
         "rollout", "training", "evaluation", "engine", "tabular", "grid_pursuit",
         "pettingzoo_env", "gym_env", "_numba_math", "_numba_search", "_numba_update",
-        "_numba_world", "situations", "experiments", "diagnostics", "env_options", "policies")
+        "_numba_world", "situations", "experiments", "diagnostics", "env_options", "policies",
+        "fig7", "drl")
 """the modules whose floating-point values reach a trajectory, an evaluation or a reported
 direction"""
 
@@ -244,8 +245,10 @@ def test_the_core_calls_no_machine_dependent_function():
 
 
 def test_no_fastmath_anywhere_in_the_package():
-    found = [f for p in sorted(PACKAGE.rglob("*.py")) for f in _violations(p)
-             if f.endswith("fastmath")]
+    """Nor in the tools, whose probes run beside the trials they check."""
+    tools = PACKAGE.parent / "tools"
+    found = [f for p in sorted([*PACKAGE.rglob("*.py"), *tools.rglob("*.py")])
+             for f in _violations(p) if f.endswith("fastmath")]
     assert not found, found
 
 

@@ -164,23 +164,24 @@ def _numpy_cpu():
     return (dict(mu.__cpu_features__), list(mu.__cpu_dispatch__), list(mu.__cpu_baseline__))
 
 
-def _numba_isa() -> str:
-    """Which vector registers (and whether FMA) numba's code for a reduction uses here."""
+def _numba_isa(features: str) -> str:
+    """Which vector registers numba's code uses here (an elementwise loop, which LLVM
+    vectorises without any fast-math flag, compiled in this process so that its assembly can
+    be read), and whether the target has FMA (from its features: the package's kernels never
+    fuse, so the assembly cannot show it)."""
     import numpy as np
     from numba import njit
 
-    @njit(fastmath=True)
-    def dot(a, b):
-        s = 0.0
+    @njit
+    def scale(a, b, out):
         for i in range(a.size):
-            s += a[i] * b[i]
-        return s
+            out[i] = a[i] * b[i]
 
     x = np.ones(64)
-    dot(x, x)
-    asm = dot.inspect_asm(dot.signatures[0])
+    scale(x, x, np.empty(64))
+    asm = scale.inspect_asm(scale.signatures[0])
     regs = next((r for r in ("zmm", "ymm", "xmm") if f"%{r}" in asm), "scalar")
-    return regs + ("+fma" if "vfmadd" in asm else "")
+    return regs + ("+fma" if "+fma" in features.split(",") else "")
 
 
 def machine_info() -> dict:
@@ -217,7 +218,7 @@ def run_child(case: Case) -> dict:
     from chasebook import ChaseConfig, evaluate, train_batch
 
     info = machine_info()
-    info["numba_isa"] = _numba_isa()
+    info["numba_isa"] = _numba_isa(info["numba_features"])
     trials = []
     base = ChaseConfig.headline()
     for cell in case.cells:

@@ -66,7 +66,7 @@ _jit = njit(cache=True, error_model="numpy")
 (_K0, _K1, _K2, _K3, _K4, _K5, _K6, _K7, _K8, _K9, _K10) = COS_C
 
 
-@_jit
+@njit(cache=True, error_model="numpy", inline="always")
 def _exp_poly(r):
     """exp(r) for |r| <= ln2 / 2: the Taylor polynomial of degree 13 by Horner's rule."""
     p = _E13
@@ -106,8 +106,9 @@ def exp(x):
 @_jit
 def vexp(x, out, tbuf, s1buf, s2buf, k):
     """out[:k] = exp(x[:k]) element by element, bitwise :func:`exp`; tbuf, s1buf, s2buf are
-    float64 scratch buffers of at least k elements.  Written as four simple loops so that LLVM
-    vectorises them (no call, no table: 2^(n/2) is built from the bits of MAGIC + n)."""
+    float64 scratch buffers of at least k elements.  Written as three simple loops so that LLVM
+    vectorises them (the polynomial of :func:`exp` inlined, no table: 2^(n/2) is built from
+    the bits of MAGIC + n)."""
     tb = tbuf.view(np.int64)
     for i in range(k):
         xi = x[i]
@@ -116,20 +117,7 @@ def vexp(x, out, tbuf, s1buf, s2buf, k):
         t = xi * LOG2E + MAGIC
         nf = t - MAGIC
         r = (xi - nf * LN2_HI) - nf * LN2_LO
-        p = _E13
-        p = p * r + _E12
-        p = p * r + _E11
-        p = p * r + _E10
-        p = p * r + _E9
-        p = p * r + _E8
-        p = p * r + _E7
-        p = p * r + _E6
-        p = p * r + _E5
-        p = p * r + _E4
-        p = p * r + _E3
-        p = p * r + _E2
-        p = p * r + _E1
-        out[i] = p * r + _E0
+        out[i] = _exp_poly(r)
         tbuf[i] = t
     s1 = s1buf.view(np.int64)
     s2 = s2buf.view(np.int64)
@@ -145,20 +133,10 @@ def vexp(x, out, tbuf, s1buf, s2buf, k):
         out[i] = v if not (xi > EXP_MAX) else np.inf
 
 
-@_jit
-def log(x):
-    """:func:`chasebook.detmath.log` of one float64."""
-    if not x > 0.0:
-        if x == 0.0:
-            return -np.inf
-        return np.nan
-    if x == np.inf:
-        return np.inf
-    m, e = math.frexp(x)
-    if m < SQRT_HALF:
-        m = m + m
-        e -= 1
-    k = float(e)
+@njit(cache=True, error_model="numpy", inline="always")
+def _log_reduced(m, k):
+    """log(m 2^k) for m in [sqrt(1/2), sqrt(2)): the core of :func:`log` and :func:`vlog`
+    (inlined, so that the loop of :func:`vlog` still vectorises)."""
     f = m - 1.0
     s = f / (2.0 + f)
     z = s * s
@@ -176,6 +154,22 @@ def log(x):
     big_r = z * q
     hfsq = 0.5 * f * f
     return k * LN2_HI - ((hfsq - (s * (hfsq + big_r) + k * LN2_LO)) - f)
+
+
+@_jit
+def log(x):
+    """:func:`chasebook.detmath.log` of one float64."""
+    if not x > 0.0:
+        if x == 0.0:
+            return -np.inf
+        return np.nan
+    if x == np.inf:
+        return np.inf
+    m, e = math.frexp(x)
+    if m < SQRT_HALF:
+        m = m + m
+        e -= 1
+    return _log_reduced(m, float(e))
 
 
 _MANT_BITS = (1 << 52) - 1
@@ -200,23 +194,7 @@ def vlog(x, out, mbuf, ebuf, k):
         low = m < SQRT_HALF
         m = m + m if low else m
         kf = ebuf[i] - 1.0 if low else ebuf[i]
-        f = m - 1.0
-        s = f / (2.0 + f)
-        z = s * s
-        q = _L11
-        q = q * z + _L10
-        q = q * z + _L9
-        q = q * z + _L8
-        q = q * z + _L7
-        q = q * z + _L6
-        q = q * z + _L5
-        q = q * z + _L4
-        q = q * z + _L3
-        q = q * z + _L2
-        q = q * z + _L1
-        big_r = z * q
-        hfsq = 0.5 * f * f
-        out[i] = kf * LN2_HI - ((hfsq - (s * (hfsq + big_r) + kf * LN2_LO)) - f)
+        out[i] = _log_reduced(m, kf)
     for i in range(k):
         xi = x[i]
         if not (xi >= _MIN_NORMAL and xi < np.inf):
@@ -482,7 +460,9 @@ def _row_sums(typingctx, xw, x, yf, rows, blocks):
     """For each row r of the tuple ``rows``: the eight-lane sums of xw . yf[r] and x . yf[r]
     over the first 8 * blocks terms, each combined by the tree of :func:`dot2_lanes` -- the
     order of :func:`_lane_sums`, for several rows at once (each row has its own accumulators,
-    so the chains of additions overlap; the bits are those of one row at a time)."""
+    so the chains of additions overlap; the bits are those of one row at a time).
+    :func:`dot2_lanes` keeps its own one-row intrinsic: expressed through this one (``y`` as a
+    1 x m view), the search is about 15 % slower."""
     if not (_is_c_f64(xw, 1) and _is_c_f64(x, 1) and _is_c_f64(yf, 2)
             and isinstance(rows, types.UniTuple)):
         return None

@@ -76,7 +76,7 @@ from chasebook.mesh import UNDERFLOW, Mesh, StackSearch
 
 __all__ = ["KernelMesh", "kernel_mesh", "search_into", "ngnet_mesh_search_numba", "MATH_DIGEST"]
 
-MATH_DIGEST = "9c5e8665cbdaceb972ef59141fd94cea8bd4c3f44dffd9ecf86323fc83c87d89"
+MATH_DIGEST = "0805de12abdf713a5d3df080a8e0c8bd4aca2de27c31e8c0f24ccdda7a8ac647"
 """``source_digest("detmath", "_numba_math")`` this module was compiled against (see
 :mod:`chasebook._numba_math`: numba's cache does not track other modules)"""
 
@@ -168,18 +168,20 @@ def _walks8(typingctx, out, outw, w, j0, amp, rho, sig, q2):
     and q2 must hold at least ``mp`` entries.  For each block of eight units, a pass upward
     over all rows steps the units whose peak row lies below (``j > j0``) and writes every row;
     a pass downward steps the units whose peak row lies above (``j < j0``) and keeps the upward
-    value elsewhere, then writes ``outw = out * w``.  Unlike the per-unit walks the loops have
-    fixed lengths, so they carry no unpredictable branch."""
+    value elsewhere, then writes ``outw = out * w`` (with ``outw`` and ``w`` None, as for the
+    y walk, nothing weighted is computed).  Unlike the per-unit walks the loops have fixed
+    lengths, so they carry no unpredictable branch."""
+    weighted = not (isinstance(outw, types.NoneType) and isinstance(w, types.NoneType))
+    arrays = (out, outw, w, j0, amp, rho, sig, q2) if weighted else (out, j0, amp, rho, sig, q2)
     if not (all(isinstance(a, types.Array) and a.layout == "C" and a.dtype == types.float64
-                for a in (out, outw, w, j0, amp, rho, sig, q2))
-            and out.ndim == outw.ndim == 2):
+                for a in arrays) and out.ndim == 2 and (not weighted or outw.ndim == 2)):
         return None
     sig_ = types.void(out, outw, w, j0, amp, rho, sig, q2)
 
     def codegen(context, builder, signature, args):
         a_out, a_outw, a_w, a_j0, a_amp, a_rho, a_sig, a_q2 = (
             context.make_array(t)(context, builder, value=v)
-            for t, v in zip(signature.args, args))
+            if isinstance(t, types.Array) else None for t, v in zip(signature.args, args))
         n, mp = cgutils.unpack_tuple(builder, a_out.shape, 2)
         eight = ir.Constant(mp.type, 8)
         zero = ir.Constant(_V8, [0.0] * 8)
@@ -210,7 +212,7 @@ def _walks8(typingctx, out, outw, w, j0, amp, rho, sig, q2):
             a = load(a_amp, off)
             q = load(a_q2, off)
             jj = load(a_j0, off)
-            wv = load(a_w, off)
+            wv = load(a_w, off) if weighted else None
             builder.store(a, e_acc)
             builder.store(load(a_rho, off), r_acc)
             with cgutils.for_range(builder, n) as row:             # upward
@@ -227,7 +229,8 @@ def _walks8(typingctx, out, outw, w, j0, amp, rho, sig, q2):
                 at = builder.add(builder.mul(j, mp), off)
                 value = builder.select(moving, value, load(a_out, at))
                 builder.store(value, ptr(a_out, at), align=8)
-                builder.store(builder.fmul(value, wv), ptr(a_outw, at), align=8)
+                if weighted:
+                    builder.store(builder.fmul(value, wv), ptr(a_outw, at), align=8)
         return context.get_dummy_value()
 
     return sig_, codegen
@@ -236,7 +239,7 @@ def _walks8(typingctx, out, outw, w, j0, amp, rho, sig, q2):
 @njit(cache=True, error_model="numpy")
 def walks8(out, outw, w, j0, amp, rho, sig, q2):
     """The x walk of all (padded) units: ``_walk_x`` bit for bit, eight units at a time (the
-    y walk is the same with amp = 1)."""
+    y walk is the same with amp = 1, and outw and w None)."""
     _walks8(out, outw, w, j0, amp, rho, sig, q2)
 
 @njit(cache=True, error_model="numpy")
@@ -291,7 +294,6 @@ def _search_range(lo, hi, state_x, centres, alphas, weights, offsets, radii, ins
     xf = np.zeros((n, mp))     # x factor times the unit's peak value on the grid, row j
     xwf = np.zeros((n, mp))    # the same times w_i
     yf = np.zeros((n, mp))     # y factor (1 at the peak), row k
-    ywf = np.zeros((n, mp))    # (written by the y walk, not used)
     wpad = np.zeros(mp)
     ones = np.ones(mp)
     j0 = np.zeros(mp)          # peak rows, as float64 for the vector comparisons
@@ -374,7 +376,7 @@ def _search_range(lo, hi, state_x, centres, alphas, weights, offsets, radii, ins
             vexp(args, ex, tbuf, s1buf, s2buf, 6 * mp)
             q2 = ex[mp:2 * mp]
             walks8(xf, xwf, wpad, j0, ex[:mp], ex[2 * mp:3 * mp], ex[3 * mp:4 * mp], q2)
-            walks8(yf, ywf, ones, k0, ones, ex[4 * mp:5 * mp], ex[5 * mp:], q2)
+            walks8(yf, None, None, k0, ones, ex[4 * mp:5 * mp], ex[5 * mp:], q2)
             low = False
             for j in range(n):
                 nv = 0                       # the valid points of row j, four at a time

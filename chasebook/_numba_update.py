@@ -33,7 +33,7 @@ from chasebook.detmath import LOG_2PI
 
 __all__ = ["params", "q_update", "engine_update", "MATH_DIGEST"]
 
-MATH_DIGEST = "9c5e8665cbdaceb972ef59141fd94cea8bd4c3f44dffd9ecf86323fc83c87d89"
+MATH_DIGEST = "0805de12abdf713a5d3df080a8e0c8bd4aca2de27c31e8c0f24ccdda7a8ac647"
 """``source_digest("detmath", "_numba_math")`` this module was compiled against (see
 :mod:`chasebook._numba_math`: numba's cache does not track other modules)"""
 

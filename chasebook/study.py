@@ -285,11 +285,11 @@ FAMILY_LEVEL = 0.05
 
 
 def _paired(table, column: str, eta: float, gamma: float, reference_gamma: float,
-            seed: int) -> dict:
+            seed: int, test: bool = False) -> dict:
     """Mean over seeds of (cell (eta, gamma) - cell (eta, reference_gamma)) of ``column``
     (booleans count 0 or 1), paired by seed (both cells start from the same networks and
     worlds), with its 95 % interval (:data:`chasebook.stats.RECOMMENDED`, the method the
-    coverage simulation chose) and the exact sign-flip p-value."""
+    coverage simulation chose) and, with ``test``, the exact sign-flip p-value."""
     from chasebook import stats
 
     a = table[(table["eta"] == eta) & (table["gamma"] == gamma)].set_index("seed")[column]
@@ -303,8 +303,10 @@ def _paired(table, column: str, eta: float, gamma: float, reference_gamma: float
         low = high = float(diff[0])
     else:
         low, high = stats.mean_interval(diff, seed=seed)
-    return {"mean": float(diff.mean()), "low": low, "high": high, "n": int(diff.size),
-            "p": stats.sign_flip_test(diff)}
+    out = {"mean": float(diff.mean()), "low": low, "high": high, "n": int(diff.size)}
+    if test:
+        out["p"] = stats.sign_flip_test(diff)
+    return out
 
 
 def annealing_effects(table, seed: int = 0, max_steps: int = 200):
@@ -347,7 +349,7 @@ def annealing_effects(table, seed: int = 0, max_steps: int = 200):
             if not len(constant) or not len(annealed):
                 continue
             row = {"eta": eta, "gamma": gamma, "schedule": schedule_label(gamma)}
-            steps = _paired(table, "eval_mean_steps", eta, gamma, 1.0, seed)
+            steps = _paired(table, "eval_mean_steps", eta, gamma, 1.0, seed, test=True)
             row.update({"steps_diff": steps["mean"], "steps_diff_low": steps["low"],
                         "steps_diff_high": steps["high"], "steps_p": steps["p"],
                         "n": steps["n"]})
@@ -530,11 +532,14 @@ def verdicts(table, cells, rho_cells, effects, *, heuristic: float, random_steps
     paper = cell_of(rho_cells, eta=paper_eta, gamma=paper_gamma)
 
     # 1. learning to capture
+    def criterion(ci_high):
+        return (ci_high <= 3 * heuristic) & (10 * ci_high <= random_steps)
+
     def meets(frame):
-        return frame[(frame["ci_high"] <= 3 * heuristic) & (10 * frame["ci_high"] <= random_steps)]
+        return frame[criterion(frame["ci_high"])]
 
     ok1, ok01 = meets(cells), meets(rho_cells)
-    head_ok = bool(head["ci_high"] <= 3 * heuristic and 10 * head["ci_high"] <= random_steps)
+    head_ok = bool(criterion(head["ci_high"]))
     paper_ok = bool(paper["cell"] in set(ok01["cell"]))
     out.append({
         "claim": "both chasers learn to capture the prey (§3.4, Fig. 3)",

@@ -314,11 +314,11 @@ def test_vector_walks_are_the_per_unit_walks_bit_for_bit():
             b[:m] = a
             return b
 
-        vout, voutw, vy, spare = (np.zeros((n, mp)) for _ in range(4))
+        vout, voutw, vy = (np.zeros((n, mp)) for _ in range(3))
         _numba_search.walks8(vout, voutw, pad(w), pad(j0f), pad(amp), pad(rho), pad(sig),
                              pad(q2))
         ones = np.ones(mp)
-        _numba_search.walks8(vy, spare, ones, pad(j0f), ones, pad(rho), pad(sig), pad(q2))
+        _numba_search.walks8(vy, None, None, pad(j0f), ones, pad(rho), pad(sig), pad(q2))
         for scalar, vector in ((out, vout), (outw, voutw), (yout, vy)):
             assert np.array_equal(scalar.view(np.int64), vector[:, :m].view(np.int64)), case
 

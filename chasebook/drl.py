@@ -546,9 +546,14 @@ def _key(row) -> tuple:
                  for k in KEY)
 
 
-def _write_rows(path: Path, rows, order) -> None:
+def _in_order(rows, order) -> list[dict[str, Any]]:
+    """``rows`` sorted by the grid ``order`` of their keys (rows not in it last, as read)."""
     rank = {key: i for i, key in enumerate(order)}
-    rows = sorted(rows, key=lambda r: rank.get(_key(r), len(rank)))
+    return sorted(rows, key=lambda r: rank.get(_key(r), len(rank)))
+
+
+def _write_rows(path: Path, rows, order) -> None:
+    rows = _in_order(rows, order)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     with tmp.open("w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=COLUMNS, lineterminator="\n")
@@ -564,8 +569,8 @@ def _run_spec(spec: RunSpec) -> dict[str, Any]:
 
 def run_grid(path, grid=GRID, *, workers: int = 1, log=print) -> list[dict[str, Any]]:
     """Run every run of ``grid`` not already in the CSV ``path`` (resumable), started in grid
-    order, and write the table after each run (rows in grid order); at most ``workers``
-    processes."""
+    order, and write the table after each run; at most ``workers`` processes. The rows, in
+    the file and returned, are in grid order (not in the order the runs finished)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     runs = grid_runs(grid)
@@ -594,7 +599,7 @@ def run_grid(path, grid=GRID, *, workers: int = 1, log=print) -> list[dict[str, 
                 keep(future.result())
     if not rows:
         _write_rows(path, rows, order)
-    return rows
+    return _in_order(rows, order)
 
 
 # ------------------------------------------------------------------------------- summaries

@@ -165,3 +165,23 @@ def test_committed_summary_recomputes():
                 assert math.isnan(float(old[name]))
             else:
                 assert float(old[name]) == pytest.approx(value, rel=1e-5, abs=1e-9), name
+
+
+def test_run_grid_returns_and_writes_rows_in_grid_order(tmp_path, monkeypatch):
+    """Runs finish in any order (workers, resumption); the table and the rows returned are in
+    grid order, so a summary of either lists the cells alike."""
+    grid = (drl.Cell("ngnet", "heuristic", "base", (0, 1), 5),
+            drl.Cell("ngnet", "heuristic", "shaped", (0,), 5))
+    template = dict.fromkeys(drl.COLUMNS, 0)
+
+    def fake(spec):
+        return {**template, **{k: getattr(spec, k) for k in drl.KEY}, "budget_unit": "episodes"}
+
+    monkeypatch.setattr(drl, "run_one", fake)
+    path = tmp_path / "runs.csv"
+    drl.run_grid(path, grid[1:], log=lambda m: None)
+    assert len(drl.read_rows(path)) == 1
+    rows = drl.run_grid(path, grid, log=lambda m: None)   # resumes: the shaped run came first
+    order = [(r["variant"], r["seed"]) for r in rows]
+    assert order == [("base", 0), ("base", 1), ("shaped", 0)]
+    assert [(r["variant"], r["seed"]) for r in drl.read_rows(path)] == order

@@ -191,8 +191,8 @@ def _reward(case, captured, prm):
 
 @_jit
 def _move_trial(k, pos, actions, a_row, z, prm, moved, geo, executed):
-    """Both chasers' moves (``chase.move_chasers``), the moves made (rows a_row, a_row + 1 of
-    executed) and the geometry after them."""
+    """Both chasers' moves (as in ``chase.step_positions``), the moves made (rows a_row,
+    a_row + 1 of executed) and the geometry after them."""
     moved[k, 0, 0] = pos[k, 0, 0]
     moved[k, 0, 1] = pos[k, 0, 1]
     _move_one(moved[k], 1, pos[k], actions[a_row, 0], actions[a_row, 1], z[k, 0], prm,

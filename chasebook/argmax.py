@@ -151,6 +151,7 @@ def ngnet_mesh_search(state_x: np.ndarray, centres: np.ndarray, alphas: np.ndarr
     relative (tested).  See :func:`ngnet_mesh_search_numpy` for the parameters.
     """
     if check_backend(backend, search_backend) == "numba":
+        # import cost: the compiled kernels load only on the numba backend
         from chasebook._numba_search import ngnet_mesh_search_numba
 
         return ngnet_mesh_search_numba(state_x, centres, alphas, weights, mesh)

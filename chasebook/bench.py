@@ -34,6 +34,7 @@ import os
 import platform
 import resource
 import statistics
+import tempfile
 import time
 import tracemalloc
 
@@ -44,9 +45,12 @@ from chasebook.backends import search_backend, step_backend
 from chasebook.chase import AGENTS, ChaseEnv
 from chasebook.config import ChaseConfig
 from chasebook.engine import train_batch
+from chasebook.evaluation import evaluate
+from chasebook.io import load_result
 from chasebook.mesh import Mesh
 from chasebook.qlearning import init_q_networks
 from chasebook.ngnet import NGnet
+from chasebook.sweep import Grid, SweepStore, reference_grid, run_sweep, summarize
 from chasebook.training import trial_generators
 
 __all__ = ["main", "straightforward_trial", "unit_evaluations_per_step"]
@@ -129,9 +133,6 @@ def _cpu_seconds() -> float:
 
 
 def _training_steps(store, table) -> int:
-    from chasebook.io import load_result
-    from chasebook.sweep import SweepStore
-
     st = SweepStore(store)
     return int(sum(load_result(st.result_path(h, int(s))).steps.sum()
                    for h, s in zip(table["config_hash"], table["seed"])))
@@ -139,11 +140,6 @@ def _training_steps(store, table) -> int:
 
 def sweep_benchmark(quick: bool, full: bool, store: str | None) -> int:
     """``--sweep``: see the module docstring."""
-    import tempfile
-
-    from chasebook.evaluation import evaluate
-    from chasebook.sweep import Grid, reference_grid, run_sweep, summarize
-
     cores = os.cpu_count() or 1
     print(f"chasebook sweep benchmark -- {platform.machine()}, {cores} cores, numpy "
           f"{np.__version__}; load average before: {_load_average()}")

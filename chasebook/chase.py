@@ -50,7 +50,7 @@ __all__ = [
     "ACTION_TOLERANCE",
     "Assessment", "StepOutcome",
     "wrap_position", "minimal_image", "vector_norm", "checked_action", "observations", "distances",
-    "uniform_disc_from_uniforms", "executed_move", "apply_move", "move_chasers", "after_a_move",
+    "uniform_disc_from_uniforms", "executed_move", "apply_move", "after_a_move",
     "reward_case", "capture_probability", "rewards_from_case", "assess",
     "prey_step", "split_step_uniforms", "initial_positions", "draw_step_randomness",
     "STEP_DRAWS_EXTRA",
@@ -298,31 +298,6 @@ def apply_move(position: np.ndarray, action: np.ndarray, z: np.ndarray,
     """
     position = np.asarray(position, dtype=np.float64)
     return wrap_position(position + executed_move(action, z, config), config.world_size)
-
-
-def move_chasers(positions: np.ndarray, actions: np.ndarray, z: np.ndarray,
-                 config: ChaseConfig) -> np.ndarray:
-    """Both chasers' noisy moves, A then B (§3.1); the prey stays where it is.
-
-    The two moves do not depend on each other, so "A then B" and "both at once" are the same
-    numbers; :func:`apply_move` is applied to both rows at once.
-
-    Parameters
-    ----------
-    positions : array_like, shape (..., 3, 2)
-        Rows ``[prey, A, B]``.
-    actions : array_like, shape (..., 2, 2)
-        Rows ``[a_A, a_B]``.
-    z : array_like, shape (..., 2)
-        Standard normal draws for A then B.
-    config : ChaseConfig
-
-    Returns
-    -------
-    numpy.ndarray, shape (..., 3, 2)
-        A new array; the prey row is copied unchanged.
-    """
-    return _moved(positions, executed_move(actions, z, config), config)
 
 
 def _moved(positions: np.ndarray, executed: np.ndarray, config: ChaseConfig) -> np.ndarray:
@@ -616,7 +591,9 @@ def step_positions(positions: np.ndarray, actions: np.ndarray, z: np.ndarray, u:
     """One step of the chase as a pure function of the positions, actions and draws.
 
     Our reading of the movement order of §3.1 of Tamakoshi & Ishii (2002) (open choice 6): the
-    chasers have decided simultaneously; A moves, then B (:func:`move_chasers`); the reward and
+    chasers have decided simultaneously; A moves, then B (:func:`apply_move` for each; the two
+    moves do not depend on each other, so "A then B" and "both at once" are the same numbers, and
+    both rows move at once); the reward and
     the capture are assessed on the positions after both moves (:func:`assess` with ``u[..., 0]``);
     if there was no capture the prey moves (:func:`prey_step` with ``u[..., 1:]``).  The
     paper's "first the prey moves, then A, then B" is the same cycle seen from the prey's move.
@@ -838,11 +815,6 @@ class ChaseEnv:
     def positions(self) -> np.ndarray:
         """Copy of the current positions ``(3, 2)``, rows ``[prey, A, B]``."""
         return self.state()
-
-    @property
-    def action_space_radius(self) -> float:
-        """Largest allowed action length, ``config.max_move`` (§3.1: a unit circle)."""
-        return float(self.config.max_move)
 
     @property
     def steps(self) -> int:

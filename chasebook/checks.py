@@ -47,7 +47,7 @@ def progress_bar(total: int, enabled: bool, desc: str):
     ``progress`` extra)."""
     if not enabled:
         return None
-    from tqdm.auto import tqdm
+    from tqdm.auto import tqdm  # optional dependency: tqdm (the [progress] extra)
 
     return tqdm(total=total, desc=desc, leave=False)
 

@@ -19,9 +19,20 @@ import json
 import sys
 import tempfile
 import time
+from concurrent.futures import BrokenExecutor
 from pathlib import Path
 
 import numpy as np
+
+from chasebook import experiments as ex
+from chasebook.config import ChaseConfig, check_training_budget
+from chasebook.engine import train_batch
+from chasebook.evaluation import evaluate
+from chasebook.io import load_agents, save_agents, save_result
+from chasebook.situations import SITUATIONS
+from chasebook.sweep import (TABLE_WINDOW, Grid, SweepStore, parse_axis, parse_seeds, run_sweep,
+                             summarize)
+from chasebook.verify import DEFAULT_SAMPLE, run_verify
 
 __all__ = ["main", "build_parser", "CommandError", "output_dir", "input_file", "run_command",
            "count_argument", "seed_argument", "EXIT_USAGE", "EXIT_FAILURE", "EXIT_INTERRUPTED"]
@@ -125,12 +136,7 @@ def _save_figure(fig, out: Path, name: str, written: list) -> None:
 
 
 def cmd_reproduce(args) -> int:
-    from chasebook import experiments as ex
-    from chasebook.situations import SITUATIONS
-    from chasebook import plotting
-    from chasebook.config import ChaseConfig
-    from chasebook.config import check_training_budget
-    from chasebook.io import save_agents, save_result
+    from chasebook import plotting  # import cost: matplotlib, for the one command that draws
 
     out = output_dir(args.out)
     budget = dict(QUICK) if args.quick else {}
@@ -221,14 +227,10 @@ def _print_table(summary: dict) -> None:
 
 
 def cmd_evaluate(args) -> int:
-    from chasebook.evaluation import evaluate
-    from chasebook.experiments import baselines
-    from chasebook.io import load_agents
-
     agents, meta = load_agents(input_file(args.path, "agents file"))
     config = meta["config"]
     result = evaluate(agents, args.episodes, args.seed, config)
-    rand, heur = baselines(config, args.episodes, args.seed)
+    rand, heur = ex.baselines(config, args.episodes, args.seed)
     for r in (result, heur, rand):
         s = r.summary()
         print(f"{s['policy']:<10} mean steps {s['mean_steps']:7.2f}  median {s['median_steps']:6.1f}"
@@ -237,12 +239,6 @@ def cmd_evaluate(args) -> int:
 
 
 def cmd_train(args) -> int:
-    from chasebook.config import ChaseConfig
-    from chasebook.engine import train_batch
-    from chasebook.io import save_agents
-
-    from chasebook.config import check_training_budget
-
     out = output_dir(args.out)
     config = ChaseConfig.headline() if args.config == "headline" else ChaseConfig.paper()
     check_training_budget(config, args.episodes or config.n_episodes, "--episodes")
@@ -262,12 +258,6 @@ def cmd_train(args) -> int:
 
 def cmd_sweep(args) -> int:
     """Every argument is checked (one-line error, exit 2) before any trial runs."""
-    from concurrent.futures import BrokenExecutor
-
-    from chasebook.config import ChaseConfig
-    from chasebook.sweep import (TABLE_WINDOW, Grid, SweepStore, parse_axis, parse_seeds,
-                                 run_sweep, summarize)
-
     if args.scheduler and args.workers:
         raise ValueError("--workers and --scheduler exclude each other (the scheduler's "
                          "workers run the trials)")
@@ -299,7 +289,7 @@ def cmd_sweep(args) -> int:
     executor, client = None, None
     if args.scheduler:
         try:
-            from distributed import Client
+            from distributed import Client  # optional dependency: the [dask] extra
         except ImportError:
             raise ValueError("--scheduler needs Dask's distributed (pip install "
                              "'chasebook[dask]')") from None
@@ -351,9 +341,6 @@ def cmd_sweep(args) -> int:
 def cmd_verify(args) -> int:
     """Every argument is checked (one-line error, exit 2) before any trial runs; exit 1 when
     a regenerated trial differs from the committed one."""
-    from chasebook.sweep import parse_seeds
-    from chasebook.verify import run_verify
-
     seeds = None if args.seeds is None else parse_seeds(args.seeds)
     return run_verify(args.table, data_dir=args.data_dir, sample=args.sample, seeds=seeds,
                       all_tables=args.all_tables, workers=args.workers, list_only=args.list)
@@ -468,8 +455,6 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--batch", default=None, help="seeds of a cell trained together in one task (default: 5)")
     sw.add_argument("--no-progress", action="store_true", help="no progress bar (default: a bar when stderr is a terminal)")
     sw.set_defaults(func=cmd_sweep)
-
-    from chasebook.verify import DEFAULT_SAMPLE
 
     ve = sub.add_parser(
         "verify", help="regenerate a sample of the committed trials here, compare bytes",

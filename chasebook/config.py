@@ -13,7 +13,9 @@ a continuous world. *Artificial Life and Robotics* 5, 202-206.
 
 from __future__ import annotations
 
+import ast
 import dataclasses
+import inspect
 import json
 import math
 from collections.abc import Callable, Mapping
@@ -511,9 +513,6 @@ def check_training_budget(config: "ChaseConfig", n_episodes: Any,
 
 def _read_field_docs() -> dict[str, str]:
     """Attribute docstrings of ChaseConfig, parsed from this file's source."""
-    import ast
-    import inspect
-
     tree = ast.parse(inspect.getsource(ChaseConfig))
     docs: dict[str, str] = {}
     body = tree.body[0].body

@@ -419,7 +419,7 @@ def cooperation_tables(trials: Any = None, *, episodes: int = EVAL_EPISODES,
         different configurations; a count, seed or level out of range; or a kind with fewer
         than two units where a measure is defined (raise ``episodes``).
     """
-    import pandas as pd
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     episodes = check_count("episodes", episodes, low=1, high=MAX_EVAL_EPISODES,
                            reason="one random generator is kept per evaluation episode")

@@ -422,6 +422,7 @@ def _run_compiled(config, rec, env_rngs, centres, alphas, weights, positions, ba
     trial's generator as :func:`chasebook.chase.initial_positions` does (``rng.random((3, 2))``)
     and one kernel call places all trials that restart.
     """
+    # import cost: the compiled kernels, loaded only by the compiled run
     from chasebook import _numba_update as nupdate
     from chasebook import _numba_world as nworld
     from chasebook._numba_search import kernel_mesh, search_into

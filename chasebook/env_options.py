@@ -7,7 +7,7 @@ Gymnasium view (:class:`chasebook.gym_env.ChaseSingleAgentEnv`) and the recordin
 
 * ``action_space`` (:data:`ACTION_SPACES`): a Gymnasium ``Box(-max_move, max_move, (2,))``
   around the disc of allowed moves ``|a| <= max_move`` of §3.1 of Tamakoshi & Ishii (2002), or
-  the exact :class:`chasebook.pettingzoo_env.Disc`;
+  the exact :class:`chasebook.spaces.Disc`;
 * ``out_of_disc`` (:data:`OUT_OF_DISC`): what an action outside the disc (a corner of the Box)
   does.  ``"project"``, the default (:data:`DEFAULT_OUT_OF_DISC`), scales it onto the rim and
   reports it (:func:`action_in_disc` says so for each action; the views put it in their infos);
@@ -148,10 +148,11 @@ def register_envs() -> None:
     ENV_ID)``.
     """
     try:
+        # optional dependency: the [gymnasium] extra
         from gymnasium.envs.registration import register, registry
     except ImportError as exc:
         raise ImportError(f"registering {ENV_ID} needs Gymnasium: "
-                          f"pip install chasebook[pettingzoo]") from exc
+                          f"pip install chasebook[gymnasium]") from exc
 
     if ENV_ID not in registry:
         register(ENV_ID, entry_point=ENV_ENTRY_POINT, max_episode_steps=None,

@@ -52,10 +52,6 @@ class Stability:
     best: np.ndarray
     """per trial: the lowest windowed steps reached"""
 
-    @property
-    def total_relapses(self) -> int:
-        return int(self.relapses.sum())
-
 
 def relapse_count(curve, factor: float = 2.0) -> int:
     """How often a windowed learning curve climbs back above ``factor`` times the best window

@@ -160,7 +160,7 @@ def baseline_directions(config: ChaseConfig | None = None):
     DataFrame: ``paper_deg``, ``pursuit_deg``, ``heuristic_deg`` (degrees), each baseline's
     angle from the paper's direction (``pursuit_error_deg``, ``heuristic_error_deg``) and
     whether it lies within :data:`chasebook.study.FIG7_WITHIN` of it (``*_within``)."""
-    import pandas as pd
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     pursuit, heuristic = pursuit_directions(), heuristic_directions(config)
     rows = []
@@ -306,7 +306,7 @@ def fig7_table(agents_b, points: int = DENSE_POINTS, tolerance: float = MISS_TOL
     ValueError
         No agents, an agent that is not a QAgent, ``points`` < 2 or a negative ``tolerance``.
     """
-    import pandas as pd
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     agents_b = list(agents_b) if agents_b is not None else []
     if not agents_b:
@@ -346,7 +346,7 @@ _NEEDED = ("situation", "trial", "mesh_missed", "mesh_error_paper_deg", "mesh_er
 
 
 def _check_table(table) -> None:
-    import pandas as pd
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     if not isinstance(table, pd.DataFrame) or table.empty:
         raise ValueError("table must be a non-empty DataFrame from fig7_table")
@@ -407,7 +407,7 @@ def fig7_against_pursuit(table, use: str = "dense", within: float = FIG7_WITHIN,
         ``use`` other than "dense" or "mesh", a table that is not :func:`fig7_table`'s, fewer
         than two trials in a situation, or a ``within`` outside (0, 180].
     """
-    import pandas as pd
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     if use not in ("dense", "mesh"):
         raise ValueError(f"use must be 'dense' or 'mesh', got {use!r}")
@@ -466,7 +466,7 @@ def fig7_mesh_misses(table, within: float = FIG7_WITHIN):
     (:func:`chasebook.stats.clopper_pearson_interval`), ``max_q_gap`` (the largest
     dense - mesh Q), ``within_mesh`` and ``within_dense`` (trials within ``within`` degrees of
     the paper's direction) and ``changed`` (trials whose verdict on the window differs)."""
-    import pandas as pd
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     if not (isinstance(within, (int, float, np.floating)) and 0 < within <= 180):
         raise ValueError(f"within must be a number of degrees in (0, 180], got {within!r}")

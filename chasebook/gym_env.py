@@ -1,5 +1,5 @@
 """The chase task as a single-agent Gymnasium ``Env``: one chaser learns, the other follows a
-given policy (optional extra ``chasebook[pettingzoo]``).
+given policy (optional extra ``chasebook[gymnasium]``: Gymnasium, no PettingZoo).
 
 Single-agent libraries (Stable-Baselines3, CleanRL's scripts, ...) expect one
 ``gymnasium.Env``.  :class:`ChaseSingleAgentEnv` is the chase of §3.1-3.2 of Tamakoshi & Ishii
@@ -35,16 +35,16 @@ try:
     from gymnasium import spaces
 except ImportError as exc:  # pragma: no cover - exercised only without the extra
     raise ImportError("chasebook.gym_env needs Gymnasium: "
-                      "pip install chasebook[pettingzoo]") from exc
+                      "pip install chasebook[gymnasium]") from exc
 
 from chasebook.chase import AGENTS, ChaseEnv, require_simultaneous
 from chasebook.config import ChaseConfig
 from chasebook.env_options import (DEFAULT_OUT_OF_DISC, ENV_ID, action_in_disc,
                                    check_action_space, check_out_of_disc, register_envs,
                                    space_dtype)
-from chasebook.pettingzoo_env import Disc
 from chasebook.policies import PARTNER_POLICIES, partner_function
 from chasebook.render import EpisodeFrames, HumanWindow, RenderModes
+from chasebook.spaces import Disc
 
 __all__ = ["ChaseSingleAgentEnv", "CaptureAwareTimeLimit", "make_single_agent_env",
            "PARTNER_POLICIES", "ENV_ID"]
@@ -76,7 +76,7 @@ class ChaseSingleAgentEnv(RenderModes, gymnasium.Env):
         As :class:`chasebook.pettingzoo_env.ChaseParallelEnv`.
     action_space : {"box", "disc"}
         ``Box(-max_move, max_move, (2,), dtype)`` (the default) or
-        :class:`chasebook.pettingzoo_env.Disc`.
+        :class:`chasebook.spaces.Disc`.
     out_of_disc : {"project", "error"}
         What a learner's action with ``|a| > max_move`` (a corner of the Box) does: scaled
         onto the rim and reported in ``info["projected"]`` / ``info["projections"]`` (the

@@ -19,9 +19,15 @@ import hashlib
 import json
 import os
 import platform
+import subprocess
 import sys
 from pathlib import Path
 from typing import Any, Iterable
+
+import numpy as np
+
+from chasebook._version import __version__
+from chasebook.backends import search_backend, step_backend
 
 __all__ = ["machine_record", "write_provenance", "read_provenance", "provenance_path",
            "summary_line", "NUMERIC_ENVIRONMENT", "SUFFIX"]
@@ -60,8 +66,6 @@ def _cpu_model(info: dict[str, str]) -> str:
         if info.get(key):
             return info[key]
     if sys.platform == "darwin":
-        import subprocess
-
         try:
             out = subprocess.run(["sysctl", "-n", "machdep.cpu.brand_string"],
                                  capture_output=True, text=True, timeout=5)
@@ -80,7 +84,7 @@ def _enabled(features: str) -> list[str]:
 def _numba_target() -> dict[str, Any]:
     """The CPU numba compiles for: its host CPU, unless ``NUMBA_CPU_NAME`` /
     ``NUMBA_CPU_FEATURES`` name another (numba's own rule, read from numba's config)."""
-    import llvmlite
+    import llvmlite  # import cost: numba and llvmlite, only when a record is made
     import llvmlite.binding as ll
     import numba
     from numba.core import config
@@ -102,6 +106,7 @@ def _numpy_simd() -> dict[str, Any]:
     """NumPy's SIMD dispatch on this machine: the build's baseline and the features it found
     and uses at run time (after ``NPY_DISABLE_CPU_FEATURES``)."""
     try:
+        # NumPy >= 2 names this private module so
         from numpy._core import _multiarray_umath as umath
     except ImportError:                              # NumPy < 2
         try:
@@ -127,11 +132,6 @@ def machine_record() -> dict[str, Any]:
     ``environment`` (the variables of :data:`NUMERIC_ENVIRONMENT` and ``CHASEBOOK_*`` that
     are set).
     """
-    import numpy as np
-
-    from chasebook._version import __version__
-    from chasebook.backends import search_backend, step_backend
-
     info = _cpuinfo()
     flags = info.get("flags") or info.get("Features") or ""
     libc = platform.libc_ver()

@@ -178,6 +178,7 @@ def q_learning_step(obs, actions, rewards, next_obs, terminated, eta, centres, a
                  {"rewards": rewards, "terminated": terminated, "eta": eta})
     if check_backend(backend, step_backend) == "numba":
         # the four steps below in one compiled call (chasebook._numba_update.q_update)
+        # import cost: the compiled kernels load only on the numba backend
         from chasebook._numba_update import q_update
 
         q, target, floored = q_update(x, rewards, next_value, terminated, eta, centres, alphas,

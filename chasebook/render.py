@@ -45,7 +45,7 @@ from chasebook.policies import episode_actor
 __all__ = [
     "FRAME_SIZE", "FRAME_DPI", "BACKGROUND_COLOR", "ZONE_COLOR", "ZONE_EDGE_COLOR",
     "FRAME_STYLE", "TRAIL_STEPS",
-    "FrameRenderer", "render_frame", "EpisodeFrames", "HumanWindow", "RenderModes",
+    "FrameRenderer", "EpisodeFrames", "HumanWindow", "RenderModes",
     "Recording", "record_episode", "write_video", "video_writer_available",
 ]
 
@@ -137,6 +137,7 @@ class FrameRenderer:
     """
 
     def __init__(self, config: ChaseConfig | None = None, size: int = FRAME_SIZE) -> None:
+        # import cost: no matplotlib in the numerical core's imports (ARCHITECTURE.md)
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
 
@@ -191,6 +192,7 @@ class FrameRenderer:
         -------
         numpy.ndarray, shape (size, size, 3), uint8
         """
+        # import cost: no matplotlib in the numerical core's imports (ARCHITECTURE.md)
         from matplotlib.lines import Line2D
         from matplotlib.patches import Arc, Circle
 
@@ -229,6 +231,7 @@ class FrameRenderer:
         self._artists.append(artist)
 
     def _draw_trails(self, trails: Any, positions: np.ndarray) -> None:
+        # import cost: no matplotlib in the numerical core's imports (ARCHITECTURE.md)
         from matplotlib.lines import Line2D
 
         length = self.config.world_size
@@ -255,20 +258,6 @@ class FrameRenderer:
         """Release the figure."""
         self._artists = []
         self.figure.clear()
-
-
-def render_frame(positions: Any, config: ChaseConfig | None = None, *, size: int = FRAME_SIZE,
-                 trails: Any = None, captured: bool = False,
-                 caption: str | None = None) -> np.ndarray:
-    """One ``(size, size, 3)`` uint8 frame of the positions ``[prey, A, B]``.
-
-    A one-off :class:`FrameRenderer` (keep one to draw many frames faster).
-    """
-    renderer = FrameRenderer(config, size)
-    try:
-        return renderer.render(positions, trails=trails, captured=captured, caption=caption)
-    finally:
-        renderer.close()
 
 
 class EpisodeFrames:
@@ -345,6 +334,7 @@ class HumanWindow:
 
     def show(self, frame: np.ndarray) -> None:
         """Display ``frame`` (an ``(H, W, 3)`` uint8 image), opening the window if needed."""
+        # import cost: no matplotlib in the numerical core's imports (ARCHITECTURE.md)
         import matplotlib.pyplot as plt
 
         frame = np.asarray(frame)
@@ -366,6 +356,7 @@ class HumanWindow:
     def close(self) -> None:
         """Close the window."""
         if self.figure is not None:
+            # import cost: no matplotlib in the numerical core's imports (ARCHITECTURE.md)
             import matplotlib.pyplot as plt
 
             plt.close(self.figure)
@@ -384,7 +375,7 @@ class RenderModes:
     def render(self) -> str | np.ndarray | None:
         """Text (``"ansi"``), a frame (``"rgb_array"``) or a window update (``"human"``)."""
         if self.render_mode is None:
-            import gymnasium
+            import gymnasium  # optional dependency: the [gymnasium] extra
 
             gymnasium.logger.warn("You are calling render method without specifying any "
                                   "render mode.")
@@ -415,6 +406,7 @@ class RenderModes:
 def video_writer_available(path: str | os.PathLike) -> bool:
     """Whether a video can be written to ``path``: always for ``.gif`` (Pillow), for ``.mp4``
     only when matplotlib finds ``ffmpeg``."""
+    # import cost: no matplotlib in the numerical core's imports (ARCHITECTURE.md)
     from matplotlib import animation
 
     suffix = Path(path).suffix.lower()
@@ -440,6 +432,7 @@ def write_video(frames: Sequence[np.ndarray], path: str | os.PathLike, fps: floa
     RuntimeError
         ``.mp4`` without ``ffmpeg`` on the PATH.
     """
+    # import cost: no matplotlib in the numerical core's imports (ARCHITECTURE.md)
     from matplotlib import animation
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure

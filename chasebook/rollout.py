@@ -37,6 +37,7 @@ def world_step():
     """The world step of the current backend: :func:`chasebook.chase.step_positions` or the
     compiled :func:`chasebook._numba_world.step_positions` (bitwise the same)."""
     if step_backend() == "numba":
+        # import cost: the compiled kernels load only on the numba backend
         from chasebook._numba_world import step_positions as compiled
 
         return compiled

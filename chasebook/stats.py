@@ -478,7 +478,7 @@ def coverage_simulation(cells, method=METHODS, n: int = 10, reps: int = 1000,
     ``miss_high`` (the share of intervals wholly below / above the truth) and
     ``median_width``.
     """
-    import pandas as pd
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     if hasattr(cells, "columns"):
         cells, found = cell_samples(cells, max_steps=max_steps)
@@ -523,7 +523,7 @@ def coverage_simulation(cells, method=METHODS, n: int = 10, reps: int = 1000,
 def coverage_by_class(*results):
     """Per (class, method, n) of one or more :func:`coverage_simulation` results: the number
     of cells, the mean and the lowest coverage, and the mean median width."""
-    import pandas as pd
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     frame = pd.concat(results, ignore_index=True)
     return (frame.groupby(["class", "n", "method"], sort=True)
@@ -546,7 +546,7 @@ def cell_summary(table, measure: str = "eval_mean_steps", method: str = RECOMMEN
     for bimodal cells the summary that describes them: the collapse count with its exact
     interval, the trials that failed (collapsed, or evaluated steps at or above half the cap)
     and the mean over the trials that did not fail, with its interval (NaN below two)."""
-    import pandas as pd
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     samples, classes = cell_samples(table, measure, max_steps)
     rows = []
@@ -645,7 +645,7 @@ def holm_table(family: Mapping, *, name: str = "", level: float = 0.05,
     positive one (a comparison without ``mean`` counts as positive).  Returns a DataFrame: the
     comparison, its estimate, ``p``, ``p_holm``, ``family``, ``family_size``,
     ``verdict`` (from ``p_holm <= level``) and ``verdict_unadjusted`` (from ``p``)."""
-    import pandas as pd
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     if not isinstance(family, Mapping) or not family:
         raise ValueError("family must be a non-empty mapping of comparisons")
@@ -792,7 +792,7 @@ def stability_effects(table, curves=None, *, learned_steps: float = 100.0,
     is ``"more stable"`` if annealing is significantly lower on one measure and higher on none,
     ``"less stable"`` the other way, ``"mixed"`` if both, ``"not comparable"`` if no constant
     trial learned, else ``"no clear difference"``."""
-    import pandas as pd
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     if adjust not in ("holm", None):
         raise ValueError(f"adjust must be 'holm' or None, got {adjust!r}")
@@ -834,7 +834,7 @@ def stability_sensitivity(table, curves=None, *, learned_steps=(50.0, 100.0),
     per (learned_steps, capture_threshold) with the number of pairs of each
     :func:`stability_effects` verdict, Holm-adjusted and (``*_unadjusted``) not, and the pairs
     that come out more stable after adjustment."""
-    import pandas as pd
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     rows = []
     for ls in learned_steps:

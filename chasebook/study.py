@@ -17,11 +17,17 @@ a continuous world. *Artificial Life and Robotics* 5, 202-206.
 from __future__ import annotations
 
 import math
+import sys
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from chasebook import stats
+from chasebook.experiments import q_snapshots
+from chasebook.situations import SITUATIONS
+from chasebook.sweep import load_curves, load_sweep, summarize
 
 __all__ = [
     "DATA_DIR",
@@ -76,9 +82,6 @@ def committed_agent_paths(config_name: str = "headline") -> list[Path]:
 def fig7_errors(agents_b, resolution: int = 21) -> dict[str, np.ndarray]:
     """Angle (degrees) between chaser B's greedy move and the paper's direction, per Fig. 6
     situation, for each of ``agents_b`` (one array per situation, in trial order)."""
-    from chasebook.experiments import q_snapshots
-    from chasebook.situations import SITUATIONS
-
     errors = {name: [] for name in SITUATIONS}
     for agent_b in agents_b:
         for snap in q_snapshots(agent_b, resolution=resolution):
@@ -190,7 +193,7 @@ def table_path(name: str) -> Path:
 def load_table(name: str):
     """A committed per-trial table as a pandas DataFrame (the columns of
     :mod:`chasebook.sweep`'s tidy table)."""
-    import pandas as pd
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     path = table_path(name)
     if not path.is_file():
@@ -216,9 +219,6 @@ def map_summary(table, seed: int = 0, max_steps: int = 200):
     number of trials that ever ``learned`` (a training window at or below half the cap
     ``max_steps``), relapses at 1.5x, 2x and 3x (summed over trials and per trial), the final
     window's mean and its spread across trials."""
-    from chasebook import stats
-    from chasebook.sweep import summarize
-
     out = summarize(table, "eval_mean_steps", seed=seed, n_boot=2)
     shaped = stats.cell_summary(table, seed=seed, max_steps=max_steps).set_index("cell")
     for col in ("ci_low", "ci_high", "class", "collapse_low", "collapse_high", "failed",
@@ -290,8 +290,6 @@ def _paired(table, column: str, eta: float, gamma: float, reference_gamma: float
     (booleans count 0 or 1), paired by seed (both cells start from the same networks and
     worlds), with its 95 % interval (:data:`chasebook.stats.RECOMMENDED`, the method the
     coverage simulation chose) and, with ``test``, the exact sign-flip p-value."""
-    from chasebook import stats
-
     a = table[(table["eta"] == eta) & (table["gamma"] == gamma)].set_index("seed")[column]
     b = table[(table["eta"] == eta) & (table["gamma"] == reference_gamma)].set_index("seed")[
         column]
@@ -335,9 +333,7 @@ def annealing_effects(table, seed: int = 0, max_steps: int = 200):
 
     ``attrs["family_size"]`` is the number of pairs (each measure's family).
     """
-    import pandas as pd
-
-    from chasebook import stats
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     rows = []
     etas = sorted(set(table["eta"]))
@@ -391,7 +387,7 @@ def annealing_effects(table, seed: int = 0, max_steps: int = 200):
 def pooled_map(names=("annealing_map", "annealing_map_heldout")):
     """The committed map tables of the same grid stacked (seeds 0-9 and the held-out seeds
     10-19 by default), for comparisons fixed before either was run: twenty trials per cell."""
-    import pandas as pd
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     tables = [load_table(n) for n in names]
     cells = {tuple(sorted(set(zip(t["cell"], t["cell_name"])))) for t in tables}
@@ -408,9 +404,7 @@ def curves_table(store, table=None):
     """Windowed training steps (windows of 10 episodes, as in Fig. 3) of every trial of a
     sweep store, one row per trial: ``cell``, ``seed``, then ``w1``, ``w2``, ... (the window
     ending at episode 10, 20, ...)."""
-    import pandas as pd
-
-    from chasebook.sweep import load_curves, load_sweep
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     table = load_sweep(store) if table is None else table
     curves = load_curves(store, table)
@@ -449,7 +443,7 @@ command that writes them (:func:`committed_agent_paths`)."""
 
 def load_curves_table(name: str):
     """Committed learning curves: ``{cell: array (seeds, windows)}`` in seed order."""
-    import pandas as pd
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     path = DATA_DIR / f"{name}_curves.csv"
     if not path.is_file():
@@ -467,8 +461,6 @@ def curves_by_cell(curves) -> dict[int, np.ndarray]:
 
 def main(argv=None) -> int:
     """``python -m chasebook.study curves STORE OUT.csv``: write a store's learning curves."""
-    import sys
-
     argv = sys.argv[1:] if argv is None else list(argv)
     if len(argv) != 3 or argv[0] != "curves":
         print("usage: python -m chasebook.study curves STORE OUT.csv", file=sys.stderr)
@@ -523,8 +515,6 @@ def verdicts(table, cells, rho_cells, effects, *, heuristic: float, random_steps
     (:func:`chasebook.fig7.fig7_against_pursuit`) the Fig. 7 claim is judged against pure
     pursuit rather than against chance.
     """
-    from chasebook import stats
-
     out = []
     head = cell_of(heldout_cells if heldout_cells is not None else cells, eta=headline_eta,
                    gamma=headline_gamma)
@@ -674,9 +664,7 @@ def sensitivity_summary(reference, flipped: dict, seed: int = 0, max_steps: floa
     ``reference`` is the table of the reference trials; ``flipped`` maps a field name to the
     table of its one-cell sweep.
     """
-    import pandas as pd
-
-    from chasebook import stats
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     ref = reference.set_index("seed")
     rows = []

@@ -98,7 +98,13 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
+from chasebook._version import __version__
 from chasebook.config import ChaseConfig
+from chasebook.engine import train_batch
+from chasebook.evaluation import evaluate
+from chasebook.experiments import relapse_count
+from chasebook.io import FORMAT_VERSION, load_result, save_agents, save_result
+from chasebook.training import windowed_mean
 
 __all__ = ["Grid", "MEASURES", "TABLE_WINDOW", "SweepStore", "run_sweep", "load_sweep",
            "write_table", "parse_axis", "parse_seeds", "trial_measures", "bootstrap_ci",
@@ -359,9 +365,6 @@ def parse_seeds(text: str) -> list[int]:
 # -------------------------------------------------------------------------------- measures
 def trial_measures(result, evaluation, window: int = TABLE_WINDOW) -> dict[str, Any]:
     """The per-trial measures (:data:`MEASURES`) of a TrainResult and its EvalResult."""
-    from chasebook.experiments import relapse_count
-    from chasebook.training import windowed_mean
-
     steps = np.asarray(result.steps)
     if steps.shape[0] < window:
         raise ValueError(f"a trial needs at least one window of {window} episodes, got "
@@ -387,9 +390,6 @@ def _run_task(config_dict: dict, seeds: list[int], eval_episodes: int, eval_seed
 
     Returns ``[(measures, wall_time_s, TrainResult), ...]`` in the order of ``seeds``.
     """
-    from chasebook.engine import train_batch
-    from chasebook.evaluation import evaluate
-
     config = ChaseConfig.from_dict(config_dict)
     results = train_batch(config, seeds)
     out = []
@@ -435,9 +435,6 @@ class SweepStore:
     @staticmethod
     def make_manifest(grid: Grid, seeds, eval_episodes: int, eval_seed: int,
                       window: int) -> dict[str, Any]:
-        from chasebook._version import __version__
-        from chasebook.io import FORMAT_VERSION
-
         body = {"kind": "chasebook-sweep", "format": STORE_FORMAT, "chasebook": __version__,
                 "npz_format": FORMAT_VERSION,
                 "grid": grid.to_dict(), "cell_hashes": list(grid.hashes),
@@ -504,8 +501,6 @@ class SweepStore:
     def write_trial(self, chash: str, seed: int, config: ChaseConfig, measures: dict,
                     wall_time: float, result, run: str, manifest_hash: str) -> dict:
         """Write one finished trial: both npz files, then its row (the completion mark)."""
-        from chasebook.io import save_agents, save_result
-
         result_path = self.result_path(chash, seed)
         agents_path = self.agents_path(chash, seed)
         result_path.parent.mkdir(parents=True, exist_ok=True)
@@ -554,17 +549,6 @@ class SweepStore:
             f.write(json.dumps(entry, sort_keys=True) + "\n")
             f.flush()
             os.fsync(f.fileno())
-
-    def read_log(self) -> list[dict]:
-        if not self.log_path.exists():
-            return []
-        out = []
-        for line in self.log_path.read_text().splitlines():
-            try:
-                out.append(json.loads(line))
-            except ValueError:
-                continue          # a line cut by a kill
-        return out
 
 
 # ------------------------------------------------------------------------------- the sweep
@@ -675,7 +659,7 @@ def run_sweep(grid: Grid, seeds, *, store, executor: Executor | None = None,
     n_todo = sum(len(s) for _, s in todo)
     bar = None
     if progress and n_todo:
-        from tqdm.auto import tqdm
+        from tqdm.auto import tqdm  # optional dependency: tqdm (the [progress] extra)
 
         bar = tqdm(total=n_todo, desc=f"sweep ({len(grid)} cells)", unit="trial")
     computed = 0
@@ -748,7 +732,7 @@ def _drive(pool: Executor, args, in_flight: int, finish) -> None:
 
 
 def _table_from_store(st: SweepStore, grid: Grid, seeds, mhash: str):
-    import pandas as pd
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     records = []
     for cell, (chash, cfg, name) in enumerate(zip(grid.hashes, grid.configs, grid.names)):
@@ -818,9 +802,6 @@ def axis_columns(table) -> list[str]:
 def load_curves(store, table=None, window: int = TABLE_WINDOW) -> dict[int, np.ndarray]:
     """Windowed training steps of every trial of ``table`` (default: the store's), read
     from the store's result files: ``{cell: array (seeds, windows)}`` in table order."""
-    from chasebook.io import load_result
-    from chasebook.training import windowed_mean
-
     st = SweepStore(store)
     table = load_sweep(store) if table is None else table
     curves: dict[int, list] = {}
@@ -861,7 +842,7 @@ def summarize(table, measure: str = "eval_mean_steps", *, confidence: float = 0.
     interval of the mean of ``measure``, :func:`bootstrap_ci` with ``seed`` for every cell),
     ``median``, ``collapse_rate`` (fraction of trials with ``collapsed``) and
     ``final_spread`` (standard deviation across trials of ``final_window_steps``)."""
-    import pandas as pd
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     if measure not in table.columns:
         raise ValueError(f"the table has no column {measure!r}")

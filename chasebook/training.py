@@ -82,10 +82,6 @@ class TrainResult:
                                                self.snapshot_weights[snapshot, k]))
                      for k in range(2))
 
-    def windowed_steps(self, window: int = 10) -> np.ndarray:
-        """Steps to the goal averaged over windows of ``window`` episodes (Fig. 3)."""
-        return windowed_mean(self.steps, window)
-
     def equal(self, other: "TrainResult") -> bool:
         """Bitwise equality of every array and the config (wall time ignored)."""
         if self.config != other.config or self.seed != other.seed:

@@ -30,17 +30,26 @@ the sample stays cheap and telling whatever the tables hold.
 from __future__ import annotations
 
 import csv
+import hashlib
 import io as _stdio
 import os
 import shlex
 import tempfile
 import time
 import zipfile
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from chasebook import study
+from chasebook.config import ChaseConfig
+from chasebook.engine import train_batch
+from chasebook.io import save_agents
+from chasebook.provenance import machine_record, provenance_path, read_provenance, summary_line
+from chasebook.sweep import TABLE_WINDOW, Grid, parse_axis, run_sweep
 
 __all__ = ["Check", "Outcome", "DEFAULT_SAMPLE", "plan", "run_check", "verify", "run_verify",
            "committed_records", "table_command", "compare_lines", "compare_npz"]
@@ -89,8 +98,6 @@ class Outcome:
 
 # ---------------------------------------------------------------------------- commands
 def _config(name: str):
-    from chasebook.config import ChaseConfig
-
     if name not in ("headline", "paper"):
         raise ValueError(f"unknown --config {name!r} in a committed command")
     return ChaseConfig.headline() if name == "headline" else ChaseConfig.paper()
@@ -99,9 +106,6 @@ def _config(name: str):
 def table_command(name: str) -> dict[str, Any]:
     """The grid and evaluation of a committed table, read from its ``chasebook sweep``
     command (:data:`chasebook.study.TABLES`): ``{"grid", "eval_episodes", "eval_seed"}``."""
-    from chasebook import study
-    from chasebook.sweep import Grid, parse_axis
-
     if name not in study.TABLES:
         raise ValueError(f"no committed table {name!r}; there are {sorted(study.TABLES)}")
     words = shlex.split(study.TABLES[name])
@@ -135,8 +139,6 @@ def table_command(name: str) -> dict[str, Any]:
 
 def _agents_command(name: str) -> dict[str, Any]:
     """The configuration of a committed agents set, from its ``chasebook train`` command."""
-    from chasebook import study
-
     if name not in study.AGENTS:
         raise ValueError(f"no committed agents {name!r}; there are {sorted(study.AGENTS)}")
     words = shlex.split(study.AGENTS[name])
@@ -152,7 +154,7 @@ def _agents_command(name: str) -> dict[str, Any]:
 
 # ------------------------------------------------------------------------------ sampling
 def _read_table(data_dir: Path, name: str):
-    import pandas as pd
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     path = data_dir / f"{name}.csv"
     if not path.is_file():
@@ -163,7 +165,7 @@ def _read_table(data_dir: Path, name: str):
 def _costs(data_dir: Path, name: str) -> dict[tuple[int, int], float]:
     """(cell, seed) -> training steps, from the committed curves of table ``name`` ({} if it
     has none)."""
-    import pandas as pd
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     path = data_dir / f"{name}_curves.csv"
     if not path.is_file():
@@ -178,8 +180,6 @@ def _costs(data_dir: Path, name: str) -> dict[tuple[int, int], float]:
 def _headline_costs(data_dir: Path) -> dict[int, float]:
     """seed -> training steps of the headline cell of the annealing map (the cost of the same
     seed in a table of the headline configuration without curves, and of the agents)."""
-    from chasebook.config import ChaseConfig
-
     if not (data_dir / "annealing_map.csv").is_file():
         return {}
     head = ChaseConfig.headline()
@@ -194,9 +194,6 @@ def _headline_costs(data_dir: Path) -> dict[int, float]:
 def _parse_selector(text: str) -> tuple[str, dict[str, Any]]:
     """``"NAME"`` or ``"NAME:FIELD=VALUE,..."`` -> (name, {field: value}); ``HEADLINE`` as a
     value is the headline configuration's value of that field."""
-    from chasebook.config import ChaseConfig
-    from chasebook.sweep import parse_axis
-
     name, _, rest = text.partition(":")
     values: dict[str, Any] = {}
     if rest.strip():
@@ -300,8 +297,6 @@ def plan(selectors=None, *, data_dir=None, sample: int | None = None,
     and no ``all_tables`` is :data:`DEFAULT_SAMPLE`.  Raises ``ValueError`` naming what is
     wrong (an unknown table or field, a cell or seed the table does not have, a missing
     file), before any trial runs."""
-    from chasebook import study
-
     data_dir = Path(study.DATA_DIR if data_dir is None else data_dir)
     if not data_dir.is_dir():
         what = "is not a directory" if data_dir.exists() else "no such directory"
@@ -405,9 +400,6 @@ def compare_npz(committed: bytes, fresh: bytes) -> str:
 
 # ----------------------------------------------------------------------------- running
 def _check_table(check: Check, data_dir: Path, work: Path) -> str:
-    from chasebook import study
-    from chasebook.sweep import TABLE_WINDOW, Grid, run_sweep
-
     command = table_command(check.name)
     grid = command["grid"]
     committed = (data_dir / f"{check.name}.csv").read_text().splitlines()
@@ -451,9 +443,6 @@ def _check_table(check: Check, data_dir: Path, work: Path) -> str:
 
 
 def _check_agents(check: Check, data_dir: Path, work: Path) -> str:
-    from chasebook.engine import train_batch
-    from chasebook.io import save_agents
-
     command = _agents_command(check.name)
     config, prefix = command["config"], command["prefix"]
     (result,) = train_batch(config, [check.seed])
@@ -464,8 +453,6 @@ def _check_agents(check: Check, data_dir: Path, work: Path) -> str:
 
 def run_check(check: Check, data_dir=None) -> Outcome:
     """Regenerate one trial here (in a temporary folder, removed afterwards) and compare."""
-    from chasebook import study
-
     data_dir = Path(study.DATA_DIR if data_dir is None else data_dir)
     start = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="chasebook-verify-") as tmp:
@@ -490,7 +477,6 @@ def verify(checks, *, data_dir=None, workers: int = 1, report=None) -> list[Outc
             if report:
                 report(outcomes[-1])
         return outcomes
-    from concurrent.futures import ProcessPoolExecutor
 
     with ProcessPoolExecutor(max_workers=min(workers, len(checks))) as pool:
         futures = [pool.submit(_run_in_worker, asdict(c), None if data_dir is None
@@ -512,9 +498,6 @@ def committed_records(checks, data_dir=None) -> list[tuple[str, list[str], str]]
     ``[(summary line, [artefact names], note), ...]`` grouped by machine; an artefact
     without a provenance file is listed with the summary ``""``; ``note`` says when a
     record's file digests are not those of the committed files."""
-    from chasebook import study
-    from chasebook.provenance import provenance_path, read_provenance, summary_line
-
     data_dir = Path(study.DATA_DIR if data_dir is None else data_dir)
     groups: dict[str, tuple[list[str], list[str]]] = {}
     for name in dict.fromkeys(c.name for c in checks):
@@ -545,8 +528,6 @@ def run_verify(selectors=None, *, data_dir=None, sample: int | None = None,
     a header with this machine's record and the committed data's, one line per trial as it
     finishes and a summary, each line through ``out`` (default: printed at once); returns
     the exit status, 1 if any trial differs, else 0."""
-    from chasebook.provenance import machine_record, summary_line
-
     out = out or (lambda line: print(line, flush=True))
     checks = plan(selectors, data_dir=data_dir, sample=sample, seeds=seeds,
                   all_tables=all_tables)
@@ -585,8 +566,6 @@ def run_verify(selectors=None, *, data_dir=None, sample: int | None = None,
 
 
 def _sha256(path: Path) -> str:
-    import hashlib
-
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 

@@ -15,7 +15,8 @@ reader put A and B anywhere around the prey and pick any training snapshot:
   of situations (B going round the prey, or one situation across training), pre-rendered into a
   matplotlib JS-HTML animation whose slider and buttons play without a kernel.
 
-ipywidgets, IPython and matplotlib are imported inside the functions that need them.
+ipywidgets and IPython (the optional extra ``[widgets]``) and matplotlib are imported inside
+the functions that need them: :func:`explorer_frame` needs none of them.
 
 References
 ----------
@@ -24,6 +25,7 @@ References
 
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass
 
 import numpy as np
@@ -233,10 +235,9 @@ def q_explorer(result: TrainResult, *, offset_b=SITUATIONS["B-2"], offset_a=A_OF
         shown), ``render()`` (redraw now; returns the :class:`ExplorerFrame`) and ``frame``
         (the frame shown last).
     """
-    import io
+    import ipywidgets as widgets  # optional dependency: the [widgets] extra
 
-    import ipywidgets as widgets
-
+    # import cost: matplotlib, only when a frame is drawn (explorer_frame needs none)
     from chasebook.plotting import plot_explorer_frame
 
     result = _check_result(result)
@@ -369,7 +370,8 @@ def static_explorer(result: TrainResult, *, mode: str = "circle", snapshot: int 
         play buttons and the frames as PNG data); ``.frames`` holds the
         :class:`ExplorerFrame` of each image.
     """
-    from IPython.display import HTML
+    from IPython.display import HTML  # optional dependency: IPython (with the [widgets] extra)
+    # import cost: matplotlib, only when frames are drawn (explorer_frame needs none)
     from matplotlib import rc_context
     from matplotlib.animation import FuncAnimation
     from matplotlib.figure import Figure

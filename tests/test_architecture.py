@@ -1,18 +1,27 @@
 """The import rule of ARCHITECTURE.md, enforced.
 
-The layers are read from the table in ARCHITECTURE.md (the one place they are defined); every
-import of the package, including those inside functions, is read with ``ast``.  The checks fail
-on a module missing from the table, an import from a lower layer into a higher one, an import
-cycle, a private name imported from another module, or a heavy plotting/widget/progress library
-imported at module level by the numerical core.  Each check is also shown to fail on a planted
-violation.
+The layers are defined once, as import-linter's ``layers`` contract in ``pyproject.toml``
+(``[tool.importlinter]``); ARCHITECTURE.md's table is the prose that explains them and must agree
+with it.  Two checks hold the package to the rule:
+
+* ``lint-imports`` itself, on the package and on copies with a planted upward import, a planted
+  cycle and a planted import between the two environment views (each must break its contract);
+* a reading of every import with ``ast`` (those inside functions too), for what import-linter
+  does not check: a private *name* imported from another module, and a heavy
+  plotting/widget/progress library imported at module level by the numerical core; it checks
+  the layers and cycles again, on its own.  Each of its checks is shown to fail on a planted
+  violation.
 """
 
 from __future__ import annotations
 
 import ast
+import os
 import re
 import shutil
+import subprocess
+import sys
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -20,6 +29,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "chasebook"
 ARCHITECTURE = ROOT / "ARCHITECTURE.md"
+PYPROJECT = ROOT / "pyproject.toml"
 
 HEAVY = ("matplotlib", "ipywidgets", "tqdm", "IPython")
 """libraries the numerical core may import only inside functions"""
@@ -28,6 +38,24 @@ CORE_TOP_LAYER = 8
 
 
 # ---------------------------------------------------------------------------------- reading
+def contract_layers(pyproject: dict) -> dict[str, int]:
+    """module -> layer number (1 at the bottom), from the ``layers`` contract of
+    ``[tool.importlinter]``; the package's ``__init__`` (``chasebook``, the contract's
+    container) stands in the top layer, beside the interfaces, as in ARCHITECTURE.md."""
+    (contract,) = [c for c in pyproject["tool"]["importlinter"]["contracts"]
+                   if c["type"] == "layers"]
+    layers: dict[str, int] = {}
+    rows = contract["layers"]
+    for index, row in enumerate(rows):
+        for module in re.split(r"[|:]", row):
+            module = module.strip()
+            if module in layers:
+                raise ValueError(f"{module} stands twice in the layers contract")
+            layers[module] = len(rows) - index
+    layers["chasebook"] = len(rows)
+    return layers
+
+
 def read_layers(text: str) -> dict[str, int]:
     """module -> layer number, from the rows ``| <n> <name> | `module` | ... |`` of the table."""
     layers = {}
@@ -152,7 +180,7 @@ def violations(package: Path, layers: dict[str, int]) -> list[str]:
     out = []
     units = {unit_of(p, package) for p in package.rglob("*.py")}
     for unit in sorted(units - set(layers)):
-        out.append(f"{unit}: not in the layer table of ARCHITECTURE.md")
+        out.append(f"{unit}: not in the layers contract of pyproject.toml")
     inside, heavy = read_imports(package)
     edges: dict[str, set[str]] = {}
     for imp in inside:
@@ -175,10 +203,64 @@ def violations(package: Path, layers: dict[str, int]) -> list[str]:
     return out
 
 
-LAYERS = read_layers(ARCHITECTURE.read_text())
+LAYERS = contract_layers(tomllib.loads(PYPROJECT.read_text()))
+
+
+def lint_imports(where: Path, *contracts: str) -> subprocess.CompletedProcess:
+    """``lint-imports`` on the package found first on ``sys.path`` when ``where`` is prepended
+    to it, with the contracts of ``where/pyproject.toml`` (all, or the ones named)."""
+    selected = [arg for c in contracts for arg in ("--contract", c)]
+    env = dict(os.environ, PYTHONPATH=str(where), NO_COLOR="1", COLUMNS="200")
+    return subprocess.run(
+        [sys.executable, "-c", "from importlinter.cli import lint_imports_command as c; c()",
+         "--no-cache", "--no-logo", *selected, str(where / "pyproject.toml")],
+        cwd=where, env=env, capture_output=True, text=True, timeout=300)
 
 
 # ------------------------------------------------------------------------------------ tests
+def test_the_table_of_architecture_md_is_the_contract():
+    assert read_layers(ARCHITECTURE.read_text()) == LAYERS
+
+
+def test_the_import_linter_contracts_are_kept():
+    done = lint_imports(ROOT)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "0 broken" in done.stdout and "kept" in done.stdout
+
+
+def _linted_copy(tmp_path: Path) -> Path:
+    """A copy of the package under tmp_path/chasebook (root package name unchanged), beside a
+    copy of pyproject.toml."""
+    _copy(tmp_path)
+    shutil.copy(PYPROJECT, tmp_path / "pyproject.toml")
+    return tmp_path
+
+
+def test_import_linter_fails_on_a_planted_upward_import(tmp_path):
+    where = _linted_copy(tmp_path)
+    with open(where / "chasebook" / "mesh.py", "a") as f:
+        f.write("\n\ndef _planted():\n    from chasebook.cli import main\n    return main\n")
+    done = lint_imports(where, "layers")
+    assert done.returncode == 1, done.stdout + done.stderr
+    assert "BROKEN" in done.stdout
+    assert "chasebook.mesh is not allowed to import chasebook.cli" in done.stdout, done.stdout
+
+
+def test_import_linter_fails_on_a_planted_cycle_and_a_view_importing_the_other(tmp_path):
+    where = _linted_copy(tmp_path)
+    # config imports checks, sideways in layer 1: allowed by the layers, not as a cycle
+    with open(where / "chasebook" / "checks.py", "a") as f:
+        f.write("\n\ndef _planted():\n    import chasebook.config\n")
+    with open(where / "chasebook" / "gym_env.py", "a") as f:
+        f.write("\n\ndef _planted():\n    import chasebook.pettingzoo_env\n")
+    assert lint_imports(where, "layers").returncode == 0
+    done = lint_imports(where, "no-cycle", "views")
+    assert done.returncode == 1, done.stdout + done.stderr
+    assert done.stdout.count("BROKEN") == 2, done.stdout
+    assert "No cycles are allowed in chasebook" in done.stdout, done.stdout
+    assert "chasebook.gym_env is not allowed to import chasebook.pettingzoo_env" in done.stdout
+
+
 def test_the_table_places_the_layers_in_order():
     assert LAYERS["_version"] == 1 and LAYERS["chasebook"] == max(LAYERS.values())
     assert LAYERS["ngnet"] < LAYERS["_numba_update"] < LAYERS["qlearning"] < LAYERS["engine"]
@@ -232,7 +314,7 @@ def test_a_planted_private_import_and_an_unplaced_module_fail(tmp_path):
     with open(copy / "qlearning.py", "a") as f:
         f.write("\nimport matplotlib.pyplot\n")
     found = violations(copy, LAYERS)
-    assert any("stray: not in the layer table" in v for v in found), found
+    assert any("stray: not in the layers contract" in v for v in found), found
     assert any("private name(s) ['_softmax']" in v for v in found), found
     assert any("qlearning: numerical core imports matplotlib.pyplot" in v for v in found), found
 

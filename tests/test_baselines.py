@@ -113,6 +113,7 @@ def _steps_to_capture(policy, n_episodes, config, seed0):
     return np.array(steps)
 
 
+@pytest.mark.slow
 def test_heuristic_beats_random():
     """Mean steps to capture over 30 seeded episodes with max_steps = 200."""
     config = CONFIG.replace(max_steps=200)

@@ -14,7 +14,7 @@ from hypothesis.extra.numpy import arrays
 from chasebook.chase import (AGENTS, CASE_1, CASE_2, CASE_NEITHER, CASE_ONE_IN_ZONE, ChaseEnv,
                              apply_move, executed_move, assess, capture_probability, distances,
                              draw_step_randomness, initial_positions, minimal_image,
-                             move_chasers, observations, prey_step, reward_case,
+                             observations, prey_step, reward_case,
                              rewards_from_case, split_step_uniforms, step_positions,
                              uniform_disc_from_uniforms, vector_norm, wrap_position)
 from chasebook import detmath
@@ -311,12 +311,13 @@ def test_apply_move_radius_bounds_and_direction(start, length, theta, z):
         np.testing.assert_allclose(step / r, direction, atol=1e-6)
 
 
-def test_move_chasers_leaves_prey():
+def test_the_chasers_move_before_the_assessment_and_the_prey_waits():
     p = pos([1.0, 2.0], [3.0, 3.0], [5.0, 5.0])
-    moved = move_chasers(p, np.array([[0.5, 0.0], [0.0, -0.5]]), np.zeros(2),
-                         CONFIG.replace(action_noise=0.0))
-    np.testing.assert_allclose(moved, [[1.0, 2.0], [3.5, 3.0], [5.0, 4.5]], atol=1e-12)
-    assert moved is not p and np.array_equal(p, pos([1.0, 2.0], [3.0, 3.0], [5.0, 5.0]))
+    out = step_positions(p, np.array([[0.5, 0.0], [0.0, -0.5]]), np.zeros(2),
+                         np.full(1 + 2 * K, 0.5), CONFIG.replace(action_noise=0.0))
+    np.testing.assert_allclose(out.assessed_positions, [[1.0, 2.0], [3.5, 3.0], [5.0, 4.5]],
+                               atol=1e-12)
+    assert np.array_equal(p, pos([1.0, 2.0], [3.0, 3.0], [5.0, 5.0]))
 
 
 # ==================================================================================== prey
@@ -385,7 +386,6 @@ def test_batched_functions_equal_per_element_bitwise(config):
         "assess": np.stack([np.asarray(x, dtype=float)
                             for x in assess(positions, capture_u, config)], axis=-1),
         "prey": prey_step(positions, radius_u, angle_u, config),
-        "move": move_chasers(positions, actions, z, config),
     }
     out = step_positions(positions, actions, z, u, config)
     batched["step"] = np.concatenate([out.positions.reshape(-1, 6),
@@ -408,7 +408,6 @@ def test_batched_functions_equal_per_element_bitwise(config):
             "assess": np.stack([np.asarray(x, dtype=float) for x in assess(p, cu, config)],
                                axis=-1),
             "prey": prey_step(p, ru, au, config),
-            "move": move_chasers(p, a, zz, config),
             "step": np.concatenate([o.positions.reshape(*p.shape[:-2], 6),
                                     o.assessed_positions.reshape(*p.shape[:-2], 6),
                                     np.stack([np.asarray(x, dtype=float) for x in o[2:-1]],
@@ -526,7 +525,6 @@ def test_reset_and_step_api():
     np.testing.assert_array_equal(info["positions"], env.state())
     np.testing.assert_array_equal(obs["chaser_B"], observations(env.state(), L)[1])
     assert rewards["chaser_A"] == rewards_from_case(info["case"], info["captured"], CONFIG)
-    assert env.action_space_radius == 1.0
     s = env.state()
     s[:] = -1
     assert np.all(env.positions >= 0)                               # copies, not views

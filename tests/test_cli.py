@@ -24,6 +24,7 @@ def quick_run(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_reproduce_quick_writes_every_artefact(quick_run):
     summary = json.loads((quick_run / "summary.json").read_text())
     labels = list(summary["configs"])
@@ -49,6 +50,7 @@ def test_reproduce_quick_writes_every_artefact(quick_run):
     assert set(summary["baselines"]) == {"random", "heuristic"}
 
 
+@pytest.mark.slow
 def test_reproduce_prints_a_summary_table(tmp_path, capsys):
     main(["reproduce", "--quick", "--trials", "1", "--out", str(tmp_path), "--no-progress",
           "--workers", "1"])
@@ -119,6 +121,7 @@ def test_stability_counts_relapses():
         ex.stability(np.zeros(3))
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_with_one_line_and_keeps_finished_trials(tmp_path):
     """SIGINT while training: exit 130, one line on stderr, the trials saved so far load."""
     import signal

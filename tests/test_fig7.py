@@ -105,6 +105,7 @@ def table(agents_b):
     return fig7.fig7_table(agents_b)
 
 
+@pytest.mark.slow
 def test_fig7_table_has_one_row_per_situation_and_trial(table, agents_b):
     assert len(table) == len(SITUATIONS) * len(agents_b) == 30
     assert list(table.groupby("situation").size()) == [10, 10, 10]
@@ -119,11 +120,13 @@ def test_fig7_table_has_one_row_per_situation_and_trial(table, agents_b):
     assert (b2["dense_error_paper_deg"] == b2["dense_error_pursuit_deg"]).all()
 
 
+@pytest.mark.slow
 def test_dense_maximum_is_at_least_the_mesh_on_the_committed_agents(table):
     assert (table["dense_q"] >= table["mesh_q"]).all()
     assert (table["q_gap"] >= 0).all()
 
 
+@pytest.mark.slow
 def test_mesh_columns_are_the_errors_of_study_fig7_errors(table, agents_b):
     errors = study.fig7_errors(agents_b)
     for name, e in errors.items():
@@ -131,6 +134,7 @@ def test_mesh_columns_are_the_errors_of_study_fig7_errors(table, agents_b):
         assert np.allclose(mine.to_numpy(), e, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_fig7_against_pursuit_excludes_b2_and_holm_over_two(table):
     for use in ("dense", "mesh"):
         out = fig7.fig7_against_pursuit(table, use).set_index("situation")
@@ -184,6 +188,7 @@ def test_fig7_against_pursuit_verdicts_on_hand_made_trials():
     assert out.loc["B-1", "within_paper"] == n and out.loc["B-3", "within_paper"] == n
 
 
+@pytest.mark.slow
 def test_fig7_mesh_misses_counts_and_exact_interval(table):
     out = fig7.fig7_mesh_misses(table).set_index("situation")
     for name in SITUATIONS:
@@ -197,6 +202,7 @@ def test_fig7_mesh_misses_counts_and_exact_interval(table):
 
 
 # ------------------------------------------------------------------------------- bad input
+@pytest.mark.slow
 def test_bad_input_raises_clear_errors(agents_b, table):
     agent = agents_b[0]
     with pytest.raises(ValueError, match="situation must be one of"):

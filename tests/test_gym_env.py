@@ -1,7 +1,7 @@
 """The single-agent Gymnasium view of the chase: Gymnasium's env checker (and SB3's, where it is
 installed) on the defaults, the registered id and its episode cap, the dtype option, the partner
 policies, the random streams and the out-of-disc options (optional extra
-``chasebook[pettingzoo]``)."""
+``chasebook[gymnasium]``; the view works without PettingZoo)."""
 
 from __future__ import annotations
 
@@ -21,8 +21,8 @@ import pytest  # noqa: E402
 from hypothesis import given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-gymnasium = pytest.importorskip("gymnasium", reason="needs the pettingzoo extra: "
-                                "pip install chasebook[pettingzoo]")
+gymnasium = pytest.importorskip("gymnasium", reason="needs the gymnasium extra: "
+                                "pip install chasebook[gymnasium]")
 
 import matplotlib.pyplot as plt  # noqa: E402
 from gymnasium.spaces.utils import flatdim, flatten_space  # noqa: E402
@@ -31,13 +31,64 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 from chasebook.baselines import heuristic_policy  # noqa: E402
 from chasebook.chase import ChaseEnv  # noqa: E402
 from chasebook.config import ChaseConfig  # noqa: E402
-from chasebook.pettingzoo_env import Disc  # noqa: E402
 from chasebook.qlearning import QAgent  # noqa: E402
 from chasebook.gym_env import (ENV_ID, CaptureAwareTimeLimit, ChaseSingleAgentEnv,  # noqa: E402
                                make_single_agent_env)
+from chasebook.spaces import Disc  # noqa: E402
 
 SHORT = ChaseConfig(max_steps=60)
 ROOT = Path(__file__).resolve().parent.parent
+
+
+# An episode of the single-agent view in a fresh interpreter; with "block", PettingZoo and
+# SuperSuit cannot be imported there (a meta-path finder refuses them, as if they were not
+# installed).  The view, its Disc space and the registered id need Gymnasium only.
+EPISODE = """
+import importlib.abc, sys
+
+class Refuse(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in ("pettingzoo", "supersuit"):
+            raise ImportError(f"{name} is blocked for this test")
+        return None
+
+if sys.argv[1:] == ["block"]:
+    sys.meta_path.insert(0, Refuse())
+import gymnasium
+from chasebook.config import ChaseConfig
+from chasebook.gym_env import ENV_ID
+from chasebook.spaces import Disc
+
+if sys.argv[1:] == ["block"]:
+    try:
+        import chasebook.pettingzoo_env
+    except ImportError as exc:
+        assert "pip install chasebook[pettingzoo]" in str(exc), exc
+    else:
+        raise AssertionError("chasebook.pettingzoo_env imported without PettingZoo")
+    assert not any(m.split(".")[0] in ("pettingzoo", "supersuit") for m in sys.modules)
+
+env = gymnasium.make(ENV_ID, config=ChaseConfig(max_steps=60), action_space="disc")
+assert isinstance(env.action_space, Disc)
+env.action_space.seed(5)
+obs, info = env.reset(seed=3)
+rewards = []
+for _ in range(20):
+    obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+    rewards.append(reward)
+    if terminated or truncated:
+        break
+print(repr(obs.tolist()), repr(rewards))
+"""
+
+
+def test_the_single_agent_view_works_without_pettingzoo():
+    runs = [subprocess.run([sys.executable, "-c", EPISODE, *how], capture_output=True,
+                           text=True, cwd=ROOT, timeout=300) for how in (["block"], [])]
+    for done in runs:
+        assert done.returncode == 0, done.stderr
+    # the same episode as where PettingZoo may be imported
+    assert runs[0].stdout == runs[1].stdout and runs[0].stdout.strip()
 
 
 @pytest.fixture

@@ -450,6 +450,7 @@ def _vector_env(env_fn, copies=4):
                                  num_cpus=0, base_class="gymnasium")
 
 
+@pytest.mark.slow
 def test_supersuit_vector_rollout_matches_the_package_environment():
     # 4 copies x 2 chasers, heuristic actions, 300 steps; the vector env resets copy i with
     # seed 7 + i and resets a finished copy without a seed (its stream goes on)
@@ -574,6 +575,7 @@ def test_supersuit_vector_env_renders_frames():
     assert vec.render().shape == (64, 64, 3)
 
 
+@pytest.mark.slow
 def test_readme_example_runs(tmp_path, monkeypatch):
     # the README's "use the environment elsewhere" example, as a reader would paste it
     readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()

@@ -159,9 +159,6 @@ BUILDERS = {
         [0, 1, 2] * 2, title="over training"),
     "plot_sweep_heatmap": lambda t: plotting.plot_sweep_heatmap(
         _sweep_summary(), "eta", "anneal", annotate="both"),
-    "plot_sweep_curves": lambda t: plotting.plot_sweep_curves(
-        {0: np.ones((3, 20)), 1: np.full((3, 20), 2.0), 2: np.zeros((2, 20))},
-        {0: "eta=0.1 anneal=False", 1: "eta=0.1 anneal=True", 2: "eta=1 anneal=True"}),
     "plot_annealing_map": lambda t: plotting.plot_annealing_map(_map_summary(), title="map"),
     "plot_cell_trials": lambda t: plotting.plot_cell_trials(_map_table(), _map_summary(),
                                                             title="trials"),

@@ -10,6 +10,8 @@ import pytest
 from chasebook import ChaseConfig, load_agents, study
 from chasebook.experiments import baselines
 
+pytestmark = pytest.mark.slow  # recomputes the README's numbers from the committed tables
+
 README = (Path(__file__).resolve().parents[1] / "README.md").read_text()
 HEADLINE = ChaseConfig.headline()
 

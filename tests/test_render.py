@@ -21,12 +21,21 @@ from chasebook.chase import CHASER_A, CHASER_B, PREY, ChaseEnv  # noqa: E402
 from chasebook.config import ChaseConfig  # noqa: E402
 from chasebook.plotting import AGENT_STYLE  # noqa: E402
 from chasebook.render import (BACKGROUND_COLOR, FRAME_SIZE, FRAME_STYLE, ZONE_COLOR,  # noqa: E402
-                              FrameRenderer, HumanWindow, record_episode, render_frame,
-                              write_video)
+                              FrameRenderer, HumanWindow, record_episode, write_video)
 
 CONFIG = ChaseConfig()          # L = 7, capture radius 1
 L = CONFIG.world_size
 SIZE = FRAME_SIZE
+
+
+def render_frame(positions, config=None, *, size=FRAME_SIZE, **options):
+    """One frame from a fresh :class:`FrameRenderer` (what the environments' renderers do for
+    each frame, keeping theirs)."""
+    renderer = FrameRenderer(config, size)
+    try:
+        return renderer.render(positions, **options)
+    finally:
+        renderer.close()
 
 
 def rgb255(color) -> np.ndarray:

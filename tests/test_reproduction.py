@@ -23,6 +23,8 @@ from chasebook import ChaseConfig, evaluate, load_agents
 from chasebook.experiments import baselines, q_snapshots
 from chasebook.situations import SITUATIONS
 
+pytestmark = pytest.mark.slow  # evaluates the committed agents
+
 DATA = Path(__file__).resolve().parent.parent / "chasebook" / "data"
 SEEDS = range(10)
 EVAL_EPISODES = 200

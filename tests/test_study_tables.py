@@ -62,6 +62,7 @@ REGENERATED = {"eta": 0.1, "gamma": 1.0, "seed": 4}
 (about 21,000 steps in its 1000 episodes), so it takes seconds"""
 
 
+@pytest.mark.slow
 def test_one_committed_trial_regenerates_byte_for_byte(tmp_path):
     grid = Grid.product(HEADLINE, anneal=[True], eta=[REGENERATED["eta"]],
                         gamma=[REGENERATED["gamma"]])
@@ -77,6 +78,7 @@ def test_one_committed_trial_regenerates_byte_for_byte(tmp_path):
     assert np.array_equal(curves.iloc[0, 2:].to_numpy(dtype=float), row)
 
 
+@pytest.mark.slow
 def test_a_trial_of_a_new_open_choice_regenerates_byte_for_byte(tmp_path):
     """The sensitivity tables follow the same rule: seed 4 of the executed-action flip."""
     grid = Grid.product(HEADLINE, update_action=["executed"])
@@ -157,6 +159,7 @@ def test_paper_annealing_holds_back_the_printed_configuration(rho_table):
     assert (effects["performance"] != "better").all()
 
 
+@pytest.mark.slow
 def test_verdicts_as_the_book_and_readme_state(pooled, rho_table, effects):
     """Chapter 8's verdicts (and the README's summary of them): the headline on the held-out
     seeds, the comparisons on twenty trials, cooperation and Fig. 7 against the baselines a

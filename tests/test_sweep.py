@@ -22,6 +22,21 @@ def tiny_grid():
     return Grid.product(TINY, eta=[0.3, 1.0], anneal=[True, False])
 
 
+def read_log(store) -> list[dict]:
+    """The entries of a store's ``log.jsonl`` (one per trial computed), skipping a line cut by
+    a kill."""
+    path = SweepStore(store).log_path
+    if not path.exists():
+        return []
+    out = []
+    for line in path.read_text().splitlines():
+        try:
+            out.append(json.loads(line))
+        except ValueError:
+            continue
+    return out
+
+
 def store_digests(path):
     """sha256 of each trial's files as recorded in its row: {(hash, seed): files}."""
     out = {}
@@ -197,7 +212,7 @@ def test_rerun_skips_everything_and_changes_nothing(reference):
     again = run_sweep(tiny_grid(), [0, 1, 2], store=store, workers=1, **EVAL)
     assert again.attrs == {"computed": 0, "reused": 12, "recomputed": 0}
     assert (store / "trials.csv").read_bytes() == before
-    log = SweepStore(store).read_log()
+    log = read_log(store)
     assert len(log) == 12 and len({(e["config_hash"], e["seed"]) for e in log}) == 12
 
 
@@ -381,6 +396,7 @@ def test_load_sweep_refuses_a_store_of_another_format(reference, tmp_path):
 
 
 # ---------------------------------------------------------------------------------- the CLI
+@pytest.mark.slow
 def test_cli_sweep_end_to_end(tmp_path, capsys):
     from chasebook.cli import main
 
@@ -443,6 +459,7 @@ def test_cli_sweep_bad_arguments_are_one_line_errors(tmp_path, capsys, args, mes
 
 
 # ------------------------------------------------------------------------------ executors
+@pytest.mark.slow
 def test_a_dask_local_cluster_gives_the_same_table(reference, tmp_path):
     distributed = pytest.importorskip(
         "distributed", reason="Dask's distributed is not installed (pip install "
@@ -506,6 +523,7 @@ def _start_and_wait(argv, log, at_least):
     return proc, os
 
 
+@pytest.mark.slow
 def test_a_killed_sweep_resumes_to_the_same_table_without_rerunning_a_trial(tmp_path):
     import signal
 
@@ -518,12 +536,12 @@ def test_a_killed_sweep_resumes_to_the_same_table_without_rerunning_a_trial(tmp_
     os.killpg(proc.pid, signal.SIGKILL)              # the process and its workers, at once
     proc.wait(timeout=30)
     st = SweepStore(out)
-    finished = {(e["config_hash"], e["seed"]) for e in st.read_log()}
+    finished = {(e["config_hash"], e["seed"]) for e in read_log(st.path)}
     assert 3 <= len(finished) < 12
     rows_before = {key: st.row_path(*key).stat().st_mtime_ns for key in finished}
 
     assert main(_sweep_argv(out, "--workers", "2", "--resume")) == 0
-    log_entries = st.read_log()
+    log_entries = read_log(st.path)
     keys = [(e["config_hash"], e["seed"]) for e in log_entries]
     assert len(keys) == 12 and len(set(keys)) == 12          # every trial ran exactly once
     assert {key: st.row_path(*key).stat().st_mtime_ns for key in finished} == rows_before
@@ -535,6 +553,7 @@ def test_a_killed_sweep_resumes_to_the_same_table_without_rerunning_a_trial(tmp_
     assert store_digests(out) == store_digests(fresh)
 
 
+@pytest.mark.slow
 def test_a_killed_worker_stops_the_sweep_with_one_line_and_resume_completes_it(tmp_path):
     import signal
     from pathlib import Path
@@ -555,12 +574,13 @@ def test_a_killed_worker_stops_the_sweep_with_one_line_and_resume_completes_it(t
     assert proc.returncode == 1
     err = stderr.strip().splitlines()
     assert len(err) == 1 and "a worker process died" in err[0] and "--resume" in err[0]
-    done = len(SweepStore(out).read_log())
+    done = len(read_log(out))
     assert main(_sweep_argv(out, "--workers", "2", "--resume")) == 0
-    keys = [(e["config_hash"], e["seed"]) for e in SweepStore(out).read_log()]
+    keys = [(e["config_hash"], e["seed"]) for e in read_log(out)]
     assert len(keys) == 12 and len(set(keys)) == 12 and done < 12
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_with_one_line_and_exit_130(tmp_path):
     import signal
 
@@ -602,14 +622,3 @@ def test_heatmap_of_a_two_axis_grid_annotates_each_cell(reference):
         plot_sweep_heatmap(summary, "eta", "gamma")
 
 
-def test_curves_per_cell(reference):
-    from chasebook.plotting import plot_sweep_curves
-
-    store, _ = reference
-    curves = load_curves(store)
-    fig = plot_sweep_curves(curves, tiny_grid().names, window=10)
-    lines = fig.axes[0].get_lines()
-    assert len(lines) == 4
-    assert np.allclose(lines[2].get_ydata(), curves[2].mean(axis=0))
-    assert "eta=1.0 anneal=True (3 seeds)" in [t.get_text() for t in
-                                                fig.axes[0].get_legend().get_texts()]

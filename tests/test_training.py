@@ -246,11 +246,6 @@ def test_windowed_mean_of_fig_3():
             windowed_mean(values, bad)
 
 
-def test_windowed_steps(tiny_results):
-    r = tiny_results[0]
-    np.testing.assert_allclose(r.windowed_steps(2), [r.steps.mean()])
-
-
 # ------------------------------------------------------------------------------- errors
 @pytest.mark.parametrize("n_episodes", [0, -1, 2.5, "3"])
 def test_bad_n_episodes_raise(n_episodes):

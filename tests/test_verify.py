@@ -75,6 +75,7 @@ def test_all_tables_names_every_committed_artefact():
 
 
 # ------------------------------------------------------------------------- regenerating
+@pytest.mark.slow
 def test_the_cheapest_headline_trial_regenerates_equal(capsys):
     from chasebook.provenance import machine_record
 
@@ -90,6 +91,7 @@ def test_the_cheapest_headline_trial_regenerates_equal(capsys):
     assert "1 equal, 0 differ" in out
 
 
+@pytest.mark.slow
 def test_a_planted_difference_is_found_and_named(tmp_path, capsys):
     """One digit of the trial's first measure changed in a copy of the table: exit 1, the
     trial reported as differing at that field (the first one compared after the axes)."""

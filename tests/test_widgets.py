@@ -118,6 +118,7 @@ def test_q_explorer_builds_with_the_right_sliders(result):
     assert "after <b>2</b> training episodes" in labels
 
 
+@pytest.mark.slow
 def test_q_explorer_rerenders_on_change(result):
     pytest.importorskip("ipywidgets")
     box = q_explorer(result, resolution=11, dpi=40)

@@ -1,7 +1,7 @@
-"""Sweeps: a heat map of a measure over a two-axis grid, and learning curves per cell.
+"""Sweeps: a heat map of a measure over a two-axis grid.
 
-Both take the plain data of :mod:`chasebook.sweep` (a :func:`~chasebook.sweep.summarize` table,
-the curves of :func:`~chasebook.sweep.load_curves`) and compute nothing themselves.
+It takes the plain data of :mod:`chasebook.sweep` (a :func:`~chasebook.sweep.summarize` table)
+and computes nothing itself.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from matplotlib.figure import Figure
 from chasebook.plotting._common import COLUMN_WIDTH, legible
 from chasebook.plotting._common import fig_ax as _fig_ax
 
-__all__ = ["plot_sweep_heatmap", "plot_sweep_curves"]
+__all__ = ["plot_sweep_heatmap"]
 
 
 def _labels(summary, columns) -> list[str]:
@@ -101,50 +101,4 @@ def plot_sweep_heatmap(summary, x: str, y, *, annotate: str = "ci", value: str =
     if annotate in ("ci", "both") and conf is not None:
         default += f", {conf:.0%} bootstrap interval"
     ax.set_title(title or default, fontsize=10)
-    return fig
-
-
-@legible
-def plot_sweep_curves(curves, names, *, window: int = 10, band: str | None = "minmax",
-                      ylabel: str | None = None, title: str | None = None, ax=None) -> Figure:
-    """Windowed learning curves of several cells: the mean over seeds, shaded spread.
-
-    Parameters
-    ----------
-    curves : dict
-        ``{cell: array (seeds, windows)}`` from :func:`chasebook.sweep.load_curves`.
-    names : dict or sequence
-        Legend label of each cell (``{cell: name}`` or indexable by cell, e.g.
-        ``grid.names``).
-    window : int
-        Episodes per window (the x coordinate of a window is the episode count at its end).
-    band : {"minmax", "std", None}
-        Spread across seeds.
-    """
-    if band not in ("minmax", "std", None):
-        raise ValueError(f"band must be 'minmax', 'std' or None, got {band!r}")
-    if not curves:
-        raise ValueError("no curves to plot")
-    fig, ax = _fig_ax(ax, (COLUMN_WIDTH, 4.4))
-    for k, (cell, c) in enumerate(curves.items()):
-        c = np.asarray(c, dtype=float)
-        if c.ndim != 2:
-            raise ValueError(f"curves of cell {cell} must be (seeds, windows), got {c.shape}")
-        episodes = (np.arange(c.shape[1]) + 1) * window
-        mean = c.mean(axis=0)
-        color = f"C{k % 10}"
-        ax.plot(episodes, mean, lw=1.8, color=color,
-                label=f"{names[cell]} ({c.shape[0]} seeds)")
-        if band == "minmax":
-            ax.fill_between(episodes, c.min(axis=0), c.max(axis=0), color=color, alpha=0.12,
-                            lw=0)
-        elif band == "std":
-            sd = c.std(axis=0)
-            ax.fill_between(episodes, mean - sd, mean + sd, color=color, alpha=0.12, lw=0)
-    ax.set_xlabel("episode")
-    ax.set_ylabel(ylabel or f"steps to the goal (mean of {window} episodes)")
-    ax.set_ylim(bottom=0)
-    ax.set_title(title or f"Learning curves per cell (mean over seeds, band: {band})")
-    ax.legend(fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=2,
-              frameon=False)                     # below the axes, off the data
     return fig

@@ -12,8 +12,8 @@ STAMP := $(VENV)/.chasebook-installed
 JB_FLAGS ?= --all -W -n --keep-going
 CHROMIUM ?= /usr/bin/chromium
 
-.PHONY: all install vendor book test test-unit test-notebooks test-browser chromium bench lab clean \
-        reliability lock data test-machines test-qemu
+.PHONY: all install vendor book-inputs book book-student test test-unit test-notebooks \
+        test-browser chromium bench lab clean reliability lock data test-machines test-qemu
 
 all: book
 
@@ -43,7 +43,8 @@ install: $(STAMP) vendor
 # outputs: the cache is dropped whenever the package's sources or data change.
 PKG_HASH_CMD := find chasebook tools/sphinxext -type f \( -name '*.py' -o -name '*.npz' -o -name '*.csv' \) \
   -not -path '*/__pycache__/*' | LC_ALL=C sort | xargs sha256sum | sha256sum | cut -c1-16
-book: install
+# Shared by both editions: the stale-cache rule above, then the wheel and sdist for the site.
+book-inputs: install
 	@h=$$($(PKG_HASH_CMD)); \
 	if [ -d _build/.jupyter_cache ] && [ "$$(cat _build/.package-hash 2>/dev/null)" != "$$h" ]; then \
 	  echo "package sources changed since the last build: clearing the execution cache"; \
@@ -51,7 +52,20 @@ book: install
 	fi; \
 	mkdir -p _build && echo "$$h" > _build/.package-hash
 	$(PY) tools/site_downloads.py
+
+book: book-inputs
 	$(VENV)/bin/jupyter-book build . $(JB_FLAGS)
+
+# The student edition: the same book with every solution left out, into
+# _build/student/_build/html (make book keeps the solutions, as dropdowns). The config is
+# _config.yml with sphinx-exercise's hide_solutions on, written by tools/student_book.py
+# (which also makes hide_solutions work for gated solutions); it reuses make book's
+# execution cache.
+STUDENT_DIR := _build/student
+book-student: book-inputs
+	$(PY) tools/student_book.py $(STUDENT_DIR)
+	$(VENV)/bin/jupyter-book build . --config $(STUDENT_DIR)/_config.yml \
+	  --path-output $(STUDENT_DIR) $(JB_FLAGS)
 
 # Debian's Chromium for the browser test (playwright drives it; it never downloads a browser).
 chromium:
@@ -88,6 +102,16 @@ test: book chromium
 test-unit: install
 	CHASEBOOK_QUICK=1 $(PY) -m pytest tests --hypothesis-profile=$(HYPOTHESIS_PROFILE) \
 	  -p no:cacheprovider --ignore=tests/test_cross_machine.py \
+	  --ignore=tests/test_dask_heterogeneous.py
+
+# the quickest layer: unit and property tests without the slow ones (pytest -m slow), the
+# book, the notebooks, the browser or the emulated machines; a few minutes on two cores
+.PHONY: test-fast
+test-fast: install
+	CHASEBOOK_QUICK=1 $(PY) -m pytest tests --hypothesis-profile=$(HYPOTHESIS_PROFILE) \
+	  -p no:cacheprovider -m "not slow and not browser" --ignore-glob='tests/test_book_*.py' \
+	  --ignore=tests/test_live_lab.py --ignore=tests/test_live_chapters.py \
+	  --ignore=tests/test_site_downloads.py --ignore=tests/test_cross_machine.py \
 	  --ignore=tests/test_dask_heterogeneous.py
 
 test-notebooks: install

@@ -17,5 +17,6 @@ parts:
       - file: book/09_deep_rl
   - caption: Back matter
     chapters:
+      - file: book/06_appendix
       - file: book/notation
       - file: book/bibliography

@@ -64,6 +64,7 @@ MIN_FIGURES = {
     "book/04_argmax": 5,
     "book/05_chase_task": 9,
     "book/06_learning": 13,
+    "book/06_appendix": 0,
     "book/07_q_function": 4,
     "book/08_reproduction_notes": 1,
     "book/09_deep_rl": 0,

@@ -80,7 +80,8 @@ from chasebook.config import ChaseConfig
 __all__ = ["ALGORITHMS", "PARTNERS", "VARIANTS", "Cell", "GRID", "QUICK_GRID", "EVAL_EPISODES",
            "EVAL_SEED", "COLUMNS", "KEY", "RunSpec", "grid_runs", "potential", "shaping_reward",
            "shaped_env", "vec_shaping", "ngnet_partner", "evaluate_learner", "run_one",
-           "run_grid", "read_rows", "SEED_METHOD", "summary", "references", "main"]
+           "run_grid", "read_rows", "SEED_METHOD", "SAC_GRADIENT_STEPS", "sac_train_freq",
+           "summary", "references", "main"]
 
 CONFIG = ChaseConfig.headline()
 """the task and the NGnet learner's configuration: the book's headline configuration (the task
@@ -120,6 +121,12 @@ PPO_STEPS = 256
 EXPLORE_ENT_COEF = 0.01
 """PPO's entropy coefficient in the ``explore`` variant (SB3's default: 0)"""
 
+SAC_GRADIENT_STEPS = 25_000
+"""SAC's gradient steps per run at most: SB3's default is one per environment step
+(``train_freq=1``), which makes SAC about ten times slower per step than PPO here; beyond
+25 k steps SAC updates every ``ceil(budget / 25_000)``-th step (``train_freq``), so the 100 k
+run costs about what the 20 k run does, on five times the experience"""
+
 NGNET_STREAM = 21
 """the NGnet learner's network is drawn from ``SeedSequence([seed, NGNET_STREAM])``"""
 
@@ -156,21 +163,22 @@ def _cells(algorithm, partners, variants, seeds, budget) -> tuple[Cell, ...]:
 
 GRID: tuple[Cell, ...] = (
     _cells("sac", ("heuristic",), ("base",), (0, 1), 20_000)
-    + _cells("ngnet", ("heuristic",), ("base", "shaped", *NGNET_ABLATIONS), (0, 1),
-             NGNET_EPISODES)
-    + _cells("ppo", ("heuristic",), ("base",), (0, 1, 2), 100_000)
-    + _cells("ppo", ("heuristic",), ("shaped", "explore"), (0, 1), 100_000)
-    + _cells("shared_ppo", ("shared",), ("base", "shaped"), (0, 1), 100_000)
-    + _cells("ngnet", ("ngnet",), ("base",), (0, 1), NGNET_EPISODES)
-    + _cells("ppo", ("ngnet",), ("base",), (0, 1), 100_000))
-"""the committed grid (``chasebook/data/drl_runs.csv``), sized to fit about 40 minutes on two
-shared cores, in the order it runs: SAC 20 k steps x 2 seeds beside the heuristic (one
-gradient step per environment step makes SAC about ten times slower per step than PPO here;
-20 k is the NGnet learner's experience, and off-policy SAC is the sample-efficient one); the
-NGnet learner's 1000 episodes x 2 seeds beside the heuristic, in every variant; PPO 100 k steps
-(5x the NGnet learner's 20 k or so) beside the heuristic, 3 seeds unchanged and 2 in each
-variant; shared PPO 100 k agent-steps x 2 seeds, unshaped and shaped; the NGnet learner and PPO
-unchanged beside the trained partner, 2 seeds each"""
+    + _cells("ngnet", ("heuristic",), ("base",), range(10), NGNET_EPISODES)
+    + _cells("ngnet", ("heuristic",), ("shaped", *NGNET_ABLATIONS), (0, 1, 2), NGNET_EPISODES)
+    + _cells("ppo", ("heuristic",), ("base", "shaped", "explore"), (0, 1, 2), 100_000)
+    + _cells("shared_ppo", ("shared",), ("base", "shaped"), (0, 1, 2), 100_000)
+    + _cells("ngnet", ("ngnet",), ("base",), range(10), NGNET_EPISODES)
+    + _cells("ppo", ("ngnet",), ("base",), (0, 1, 2, 3), 100_000)
+    + _cells("sac", ("heuristic", "ngnet"), ("base",), (0, 1), 100_000))
+"""the committed grid (``chasebook/data/drl_runs.csv``), in the order it runs: SAC 20 k steps
+x 2 seeds beside the heuristic (20 k is the NGnet learner's experience, and off-policy SAC is
+the sample-efficient one); the NGnet learner's 1000 episodes beside the heuristic, 10 seeds
+unchanged (as many as the headline pairs that learned together) and 3 in every other variant; PPO 100 k steps (5x the NGnet learner's 20 k or so) beside the heuristic, 3
+seeds in each variant; shared PPO 100 k agent-steps x 3 seeds, unshaped and shaped; the NGnet
+learner (10 seeds, beside the trained B of the headline pair of the same seed) and PPO (4 seeds:
+its first two split) unchanged beside the trained partner;
+SAC at 100 k steps (5x) x 2 seeds beside each partner, with :data:`SAC_GRADIENT_STEPS`.  About
+five hours of run time, two runs at a time on two cores shared with other work"""
 
 QUICK_GRID: tuple[Cell, ...] = (
     _cells("ppo", ("heuristic", "ngnet"), ("base", "shaped"), (0,), 2048)
@@ -411,6 +419,12 @@ def evaluate_learner(learner, partner: Any, config: ChaseConfig = CONFIG, *,
 
 
 # ------------------------------------------------------------------------------------ training
+def sac_train_freq(budget: int) -> int:
+    """SAC's ``train_freq`` for a budget of environment steps: 1 (SB3's default) up to
+    :data:`SAC_GRADIENT_STEPS`, else every ``ceil(budget / SAC_GRADIENT_STEPS)``-th step."""
+    return max(1, -(-int(budget) // SAC_GRADIENT_STEPS))
+
+
 def _sb3_model(spec: RunSpec, config: ChaseConfig):
     """The SB3 model of a run, on its (tallied, maybe shaped) vector; and the tally."""
     from stable_baselines3 import PPO, SAC
@@ -433,6 +447,8 @@ def _sb3_model(spec: RunSpec, config: ChaseConfig):
         kwargs["n_steps"] = PPO_STEPS
         if spec.variant == "explore":
             kwargs["ent_coef"] = EXPLORE_ENT_COEF
+    else:
+        kwargs["train_freq"] = sac_train_freq(spec.budget)
     cls = SAC if spec.algorithm == "sac" else PPO
     return cls("MlpPolicy", env, seed=spec.seed, device="cpu", verbose=0, **kwargs), counted
 

@@ -128,5 +128,7 @@ def test_download_form_is_plain_markdown():
     converter = live.Converter(chapter.stem, INDEX, WORKS, chapter.parent,
                                lambda n, s: "1", lambda n: "", plain=True)
     text = "\n".join(converter.markdown(c.source) for c in notebook.cells if c.cell_type == "markdown")
-    assert "> **Exercise 2.1**" in text and "> **Solution to Exercise 2.1**" in text
+    # an exercise's title keeps its difficulty label, as in the built book
+    assert re.search(r"^> \*\*Exercise 2\.1 \(★+ [a-z-]+\)\*\*", text, re.M), text[:2000]
+    assert "> **Solution to Exercise 2.1**" in text
     assert not re.search(r"^(```|:::)\{(admonition|exercise|solution)", text, re.M)

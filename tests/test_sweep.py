@@ -500,8 +500,8 @@ def test_any_executor_works_and_finish_order_does_not_matter(reference, tmp_path
 
 
 # ---------------------------------------------------------------------------- interruption
-def _sweep_argv(out, *extra):
-    return ["sweep", "--set", "eta=0.3,1.0", "--set", "max_steps=60", "--seeds", "0-5",
+def _sweep_argv(out, *extra, seeds="0-5"):
+    return ["sweep", "--set", "eta=0.3,1.0", "--set", "max_steps=60", "--seeds", seeds,
             "--episodes", "40", "--eval-episodes", "10", "--batch", "1", "--no-progress",
             "--out", str(out), *extra]
 
@@ -585,7 +585,10 @@ def test_ctrl_c_stops_with_one_line_and_exit_130(tmp_path):
     import signal
 
     out = tmp_path / "interrupted"
-    proc, os = _start_and_wait(_sweep_argv(out, "--workers", "2"), out / "log.jsonl", 1)
+    # 80 trials: after the first is logged, far more work is left than a loaded machine's
+    # scheduling delay before the signal (12 trials could all finish within it)
+    proc, os = _start_and_wait(_sweep_argv(out, "--workers", "2", seeds="0-39"),
+                               out / "log.jsonl", 1)
     assert proc.poll() is None, "the sweep finished before it could be interrupted"
     os.killpg(proc.pid, signal.SIGINT)               # what a terminal's Ctrl-C sends
     stdout, stderr = proc.communicate(timeout=60)

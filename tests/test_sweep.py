@@ -512,9 +512,14 @@ def _start_and_wait(argv, log, at_least):
     import sys
     import time
 
+    import signal
+
+    # SIGINT as a program in a terminal's foreground gets it: a shell's background job (a CI
+    # runner's, say) ignores SIGINT, its children inherit that, and Ctrl-C would do nothing
     proc = subprocess.Popen([sys.executable, "-m", "chasebook.cli", *argv],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:
         if log.exists() and len(log.read_text().splitlines()) >= at_least:
@@ -585,8 +590,6 @@ def test_ctrl_c_stops_with_one_line_and_exit_130(tmp_path):
     import signal
 
     out = tmp_path / "interrupted"
-    # 80 trials: after the first is logged, far more work is left than a loaded machine's
-    # scheduling delay before the signal (12 trials could all finish within it)
     proc, os = _start_and_wait(_sweep_argv(out, "--workers", "2", seeds="0-39"),
                                out / "log.jsonl", 1)
     assert proc.poll() is None, "the sweep finished before it could be interrupted"

@@ -15,24 +15,25 @@ The public API:
 
 from importlib.util import find_spec as _find_spec
 
-from chasebook._version import __version__
-from chasebook.argmax import brute_force_argmax, mesh_search, ngnet_mesh_search
-from chasebook.baselines import heuristic_policy, random_policy
-from chasebook.chase import AGENTS, ChaseEnv
-from chasebook.config import ChaseConfig
-from chasebook.engine import train_batch, train_many
-from chasebook.evaluation import EvalResult, evaluate, evaluate_policy
-from chasebook.io import load_agents, load_result, save_agents, save_result
-from chasebook.mesh import Mesh
-from chasebook.ngnet import NGnet
-from chasebook.qlearning import QAgent
-from chasebook.training import TrainResult, train
+from chasebook.base.config import ChaseConfig
+from chasebook.base.version import __version__
+from chasebook.learner.argmax import brute_force_argmax, mesh_search, ngnet_mesh_search
+from chasebook.learner.qlearning import QAgent
+from chasebook.learning.engine import train_batch, train_many
+from chasebook.learning.evaluation import EvalResult, evaluate, evaluate_policy
+from chasebook.learning.io import load_agents, load_result, save_agents, save_result
+from chasebook.learning.training import TrainResult, train
+from chasebook.model.mesh import Mesh
+from chasebook.model.ngnet import NGnet
+from chasebook.task.baselines import heuristic_policy, random_policy
+from chasebook.task.chase import AGENTS
+from chasebook.task.env import ChaseEnv
 
 if _find_spec("gymnasium") is not None:
     # Gymnasium 1.x loads no plugin entry points: registering here is what makes
     # gymnasium.make("chasebook/Chase-v0") work after `import chasebook` (the pyproject entry
     # point serves Gymnasium releases that do load plugins)
-    from chasebook.env_options import register_envs as _register_envs
+    from chasebook.envs.options import register_envs as _register_envs
 
     _register_envs()
 

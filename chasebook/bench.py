@@ -8,23 +8,23 @@ repeats; on a machine shared with other jobs the best is the steadier figure), p
 memory, and the engine's speed-up over the baseline measured in the same run; then the
 process's peak resident memory.  It asserts nothing about time.
 
-The backends are those of :func:`chasebook.backends.search_backend` and
-:func:`chasebook.backends.step_backend` (``CHASEBOOK_SEARCH_BACKEND``,
+The backends are those of :func:`chasebook.base.backends.search_backend` and
+:func:`chasebook.base.backends.step_backend` (``CHASEBOOK_SEARCH_BACKEND``,
 ``CHASEBOOK_STEP_BACKEND``).
 
 A *unit evaluation* is one candidate action of a search against one Gaussian unit: every env
 step, each of the two chasers searches its Q once for its move and once for max_a' Q(s', a'),
-each search visiting ``Mesh.candidates`` points, so one trial-step is
-``2 * 2 * candidates * M`` unit evaluations whatever the method actually computes.
+each search visiting ``Mesh.candidates`` points, so one trial-step is ``2 * 2 * candidates * M``
+unit evaluations whatever the method actually computes.
 
-``--sweep`` times :func:`chasebook.sweep.run_sweep` on a fixed grid (the headline
+``--sweep`` times :func:`chasebook.study.sweep.run_sweep` on a fixed grid (the headline
 configuration, eta in {0.1, 0.5} x anneal in {True, False}, 4 seeds, 200 episodes; ``--quick``:
 2 cells x 2 seeds x 20 episodes) with 1, 2 and all cores, against the same trials trained by
 :func:`chasebook.train_batch` and evaluated by :func:`chasebook.evaluate` directly (no store, no
 executor): trials per minute, training trial-steps per second, the overhead, and the peak
 memory the parent process traces for a sweep of 4x as many trials.  ``--sweep --full`` runs the
-reference grid of :func:`chasebook.sweep.reference_grid` (28 cells x 10 seeds x 1000 episodes)
-on all cores and prints its wall time and the summary per cell.
+reference grid of :func:`chasebook.study.sweep.reference_grid` (28 cells x 10 seeds x 1000
+episodes) on all cores and prints its wall time and the summary per cell.
 """
 
 from __future__ import annotations
@@ -40,18 +40,19 @@ import tracemalloc
 
 import numpy as np
 
-from chasebook.argmax import mesh_search
-from chasebook.backends import search_backend, step_backend
-from chasebook.chase import AGENTS, ChaseEnv
-from chasebook.config import ChaseConfig
-from chasebook.engine import train_batch
-from chasebook.evaluation import evaluate
-from chasebook.io import load_result
-from chasebook.mesh import Mesh
-from chasebook.qlearning import init_q_networks
-from chasebook.ngnet import NGnet
-from chasebook.sweep import Grid, SweepStore, reference_grid, run_sweep, summarize
-from chasebook.training import trial_generators
+from chasebook.base.backends import search_backend, step_backend
+from chasebook.base.config import ChaseConfig
+from chasebook.learner.argmax import mesh_search
+from chasebook.learner.qlearning import init_q_networks
+from chasebook.learning.engine import train_batch
+from chasebook.learning.evaluation import evaluate
+from chasebook.learning.io import load_result
+from chasebook.learning.training import trial_generators
+from chasebook.model.mesh import Mesh
+from chasebook.model.ngnet import NGnet
+from chasebook.study.sweep import Grid, SweepStore, reference_grid, run_sweep, summarize
+from chasebook.task.chase import AGENTS
+from chasebook.task.env import ChaseEnv
 
 __all__ = ["main", "straightforward_trial", "unit_evaluations_per_step"]
 

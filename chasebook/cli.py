@@ -24,15 +24,15 @@ from pathlib import Path
 
 import numpy as np
 
-from chasebook import experiments as ex
-from chasebook.config import ChaseConfig, check_training_budget
-from chasebook.engine import train_batch
-from chasebook.evaluation import evaluate
-from chasebook.io import load_agents, save_agents, save_result
-from chasebook.situations import SITUATIONS
-from chasebook.sweep import (TABLE_WINDOW, Grid, SweepStore, parse_axis, parse_seeds, run_sweep,
-                             summarize)
-from chasebook.verify import DEFAULT_SAMPLE, run_verify
+from chasebook.base.config import ChaseConfig, check_training_budget
+from chasebook.learning.engine import train_batch
+from chasebook.learning.evaluation import evaluate
+from chasebook.learning.io import load_agents, save_agents, save_result
+from chasebook.study import experiments as ex
+from chasebook.study.sweep import (TABLE_WINDOW, Grid, SweepStore, parse_axis, parse_seeds,
+                                   run_sweep, summarize)
+from chasebook.study.verify import DEFAULT_SAMPLE, run_verify
+from chasebook.task.situations import SITUATIONS
 
 __all__ = ["main", "build_parser", "CommandError", "output_dir", "input_file", "run_command",
            "count_argument", "seed_argument", "EXIT_USAGE", "EXIT_FAILURE", "EXIT_INTERRUPTED"]

@@ -8,7 +8,7 @@ reader put A and B anywhere around the prey and pick any training snapshot:
 * :func:`explorer_frame` computes one view: B's Q on a grid over its action disc, the §3.3 mesh
   search's argmax and the centres of its search circles, and Fig. 2's case-1 region for that
   position of A.  It is plain data (:class:`ExplorerFrame`), computed by
-  :func:`chasebook.experiments.q_snapshot`, as Figs. 6-7 are;
+  :func:`chasebook.study.experiments.q_snapshot`, as Figs. 6-7 are;
 * :func:`q_explorer` wires sliders to it -- an ipywidgets box for a live kernel (JupyterLab,
   ``%matplotlib inline`` is enough, no ipympl);
 * :func:`static_explorer` is the fallback for the static book: the same frames for a sequence
@@ -30,10 +30,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from chasebook.chase import CASE_1, minimal_image, reward_case
-from chasebook.experiments import QSnapshot, q_snapshot
-from chasebook.situations import A_OFFSET, SITUATIONS
-from chasebook.training import TrainResult
+from chasebook.learning.training import TrainResult
+from chasebook.study.experiments import QSnapshot, q_snapshot
+from chasebook.task.chase import CASE_1, minimal_image, reward_case
+from chasebook.task.situations import A_OFFSET, SITUATIONS
 
 __all__ = [
     "ExplorerFrame", "position_snapshot", "explorer_frame",
@@ -122,15 +122,15 @@ def position_snapshot(agent_b, offset_b, offset_a=A_OFFSET, *, resolution: int =
                       name: str | None = None) -> QSnapshot:
     """Chaser B's Q over its action disc with B and A at ``offset_b``, ``offset_a`` from the prey.
 
-    The computation of :func:`chasebook.experiments.q_snapshots`
-    (:func:`~chasebook.experiments.q_snapshot`) for any positions:
+    The computation of :func:`chasebook.study.experiments.q_snapshots`
+    (:func:`~chasebook.study.experiments.q_snapshot`) for any positions:
     B's observation is (prey - B, A - B), each the minimal image on the torus; Q is evaluated
     on a ``resolution x resolution`` grid (NaN outside the disc |a| <= max_move); the greedy
     action and the centres of the search circles come from the §3.3 mesh search.
 
     Parameters
     ----------
-    agent_b : chasebook.qlearning.QAgent
+    agent_b : chasebook.learner.qlearning.QAgent
     offset_b, offset_a : pairs of float
         Positions of B and A relative to the prey, each coordinate in [-L/2, L/2].
     resolution : int

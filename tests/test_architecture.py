@@ -33,8 +33,8 @@ PYPROJECT = ROOT / "pyproject.toml"
 
 HEAVY = ("matplotlib", "ipywidgets", "tqdm", "IPython")
 """libraries the numerical core may import only inside functions"""
-CORE_TOP_LAYER = 8
-"""layers 1..8 are the numerical core"""
+CORE_TOP_LAYER = 6
+"""layers 1..6 (base up to study) are the numerical core"""
 
 
 # ---------------------------------------------------------------------------------- reading
@@ -57,7 +57,8 @@ def contract_layers(pyproject: dict) -> dict[str, int]:
 
 
 def read_layers(text: str) -> dict[str, int]:
-    """module -> layer number, from the rows ``| <n> <name> | `module` | ... |`` of the table."""
+    """folder or module -> layer number, from the rows ``| <n> <name> | `folder` | ... |`` of
+    the layer table."""
     layers = {}
     for line in text.splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
@@ -73,8 +74,9 @@ def read_layers(text: str) -> dict[str, int]:
 
 
 def unit_of(path: Path, package: Path) -> str:
-    """The table's name of a source file: ``argmax`` for argmax.py, ``plotting`` for anything in
-    plotting/, ``chasebook`` for the package's ``__init__``."""
+    """The layer table's name of a source file: its folder (``learner`` for learner/argmax.py,
+    ``plotting`` for anything in plotting/), the module's name for a top-level module
+    (``cli``), ``chasebook`` for the package's ``__init__``."""
     rel = path.relative_to(package)
     if len(rel.parts) > 1:
         return rel.parts[0]
@@ -92,6 +94,27 @@ def _target(name: str, package: Path) -> str | None:
     if (package / f"{first}.py").is_file() or (package / first).is_dir():
         return first
     return "chasebook"                      # a name defined in the package's __init__
+
+
+def read_module_table(text: str) -> list[str]:
+    """The dotted names of the rows ``| `folder.module` | ... |`` of the table of modules."""
+    return re.findall(r"^\| `([a-z_]+(?:\.[a-z_0-9]+)+)` \|", text, flags=re.M)
+
+
+def module_names(package: Path) -> set[str]:
+    """The dotted name of every module in the package's folders (``task.chase``), a package
+    inside a folder by its own name (``study.sweep``); plotting/ counts as one unit."""
+    names = set()
+    for path in package.rglob("*.py"):
+        parts = path.relative_to(package).with_suffix("").parts
+        if len(parts) == 1 or parts[0] == "plotting":
+            continue
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+            if len(parts) == 1:                   # a layer folder's own __init__
+                continue
+        names.add(".".join(parts))
+    return names
 
 
 class Import:
@@ -222,6 +245,19 @@ def test_the_table_of_architecture_md_is_the_contract():
     assert read_layers(ARCHITECTURE.read_text()) == LAYERS
 
 
+def test_the_table_of_modules_lists_every_module_once_in_its_folder():
+    rows = read_module_table(ARCHITECTURE.read_text())
+    assert len(rows) == len(set(rows)), sorted(r for r in rows if rows.count(r) > 1)
+    assert set(rows) == module_names(PACKAGE)
+    assert {row.split(".")[0] for row in rows} <= set(LAYERS)
+
+
+def test_every_folder_states_its_job():
+    for folder in sorted(p for p in PACKAGE.iterdir() if (p / "__init__.py").is_file()):
+        doc = ast.get_docstring(ast.parse((folder / "__init__.py").read_text()))
+        assert doc and len(doc.split()) >= 12, folder.name
+
+
 def test_the_import_linter_contracts_are_kept():
     done = lint_imports(ROOT)
     assert done.returncode == 0, done.stdout + done.stderr
@@ -238,37 +274,35 @@ def _linted_copy(tmp_path: Path) -> Path:
 
 def test_import_linter_fails_on_a_planted_upward_import(tmp_path):
     where = _linted_copy(tmp_path)
-    with open(where / "chasebook" / "mesh.py", "a") as f:
+    with open(where / "chasebook" / "model" / "mesh.py", "a") as f:
         f.write("\n\ndef _planted():\n    from chasebook.cli import main\n    return main\n")
     done = lint_imports(where, "layers")
     assert done.returncode == 1, done.stdout + done.stderr
     assert "BROKEN" in done.stdout
-    assert "chasebook.mesh is not allowed to import chasebook.cli" in done.stdout, done.stdout
+    assert "chasebook.model is not allowed to import chasebook.cli" in done.stdout, done.stdout
+    assert "chasebook.model.mesh -> chasebook.cli" in done.stdout, done.stdout
 
 
 def test_import_linter_fails_on_a_planted_cycle_and_a_view_importing_the_other(tmp_path):
     where = _linted_copy(tmp_path)
-    # config imports checks, sideways in layer 1: allowed by the layers, not as a cycle
-    with open(where / "chasebook" / "checks.py", "a") as f:
-        f.write("\n\ndef _planted():\n    import chasebook.config\n")
-    with open(where / "chasebook" / "gym_env.py", "a") as f:
-        f.write("\n\ndef _planted():\n    import chasebook.pettingzoo_env\n")
+    # config imports checks, inside the folder base: allowed by the layers, not as a cycle
+    with open(where / "chasebook" / "base" / "checks.py", "a") as f:
+        f.write("\n\ndef _planted():\n    import chasebook.base.config\n")
+    with open(where / "chasebook" / "envs" / "gym_env.py", "a") as f:
+        f.write("\n\ndef _planted():\n    import chasebook.envs.pettingzoo_env\n")
     assert lint_imports(where, "layers").returncode == 0
     done = lint_imports(where, "no-cycle", "views")
     assert done.returncode == 1, done.stdout + done.stderr
     assert done.stdout.count("BROKEN") == 2, done.stdout
-    assert "No cycles are allowed in chasebook" in done.stdout, done.stdout
-    assert "chasebook.gym_env is not allowed to import chasebook.pettingzoo_env" in done.stdout
+    assert "No cycles are allowed in chasebook.base" in done.stdout, done.stdout
+    assert "chasebook.envs.gym_env is not allowed to import chasebook.envs.pettingzoo_env" in done.stdout
 
 
 def test_the_table_places_the_layers_in_order():
-    assert LAYERS["_version"] == 1 and LAYERS["chasebook"] == max(LAYERS.values())
-    assert LAYERS["ngnet"] < LAYERS["_numba_update"] < LAYERS["qlearning"] < LAYERS["engine"]
-    # room for the planned modules: a sweep between engine/io and plotting/cli, a renderer next
-    # to the PettingZoo environment
-    assert max(LAYERS["engine"], LAYERS["io"], LAYERS["evaluation"]) <= LAYERS["sweep"]
-    assert LAYERS["sweep"] < LAYERS["plotting"] < LAYERS["cli"]
-    assert LAYERS["render"] == LAYERS["pettingzoo_env"]
+    assert LAYERS["base"] == 1 and LAYERS["chasebook"] == max(LAYERS.values())
+    assert LAYERS["model"] == LAYERS["task"] < LAYERS["kernels"] < LAYERS["learner"]
+    assert LAYERS["learner"] == LAYERS["envs"] < LAYERS["learning"] < LAYERS["study"]
+    assert LAYERS["study"] < LAYERS["plotting"] < LAYERS["cli"] == LAYERS["bench"]
 
 
 def test_the_package_follows_the_import_rule():
@@ -278,7 +312,7 @@ def test_the_package_follows_the_import_rule():
 def test_imports_are_found_inside_functions_too():
     inside, _ = read_imports(PACKAGE)
     lazy = [(i.source, i.target) for i in inside if not i.top]
-    assert ("argmax", "_numba_search") in lazy          # the backend is imported on demand
+    assert ("learner", "kernels") in lazy               # the backend is imported on demand
     assert ("widgets", "plotting") in lazy
 
 
@@ -290,33 +324,33 @@ def _copy(tmp_path: Path) -> Path:
 
 def test_a_planted_upward_import_inside_a_function_fails(tmp_path):
     copy = _copy(tmp_path)
-    with open(copy / "mesh.py", "a") as f:
+    with open(copy / "model" / "mesh.py", "a") as f:
         f.write("\n\ndef _planted():\n    from chasebook.cli import main\n    return main\n")
     found = violations(copy, LAYERS)
-    assert any("mesh -> cli" in v and "upward" in v for v in found), found
+    assert any("model -> cli" in v and "upward" in v for v in found), found
 
 
 def test_a_planted_cycle_fails(tmp_path):
     copy = _copy(tmp_path)
-    # ngnet and chase share a layer: sideways imports are allowed, a cycle is not
-    for name, other in (("ngnet", "chase"), ("chase", "ngnet")):
+    # model and task share a layer: this check allows sideways imports, not a cycle
+    for name, other in (("model/ngnet", "task.chase"), ("task/chase", "model.ngnet")):
         with open(copy / f"{name}.py", "a") as f:
             f.write(f"\n\ndef _planted():\n    import chasebook.{other}\n")
     found = violations(copy, LAYERS)
-    assert any(v.startswith("import cycle:") and "chase" in v and "ngnet" in v
+    assert any(v.startswith("import cycle:") and "model" in v and "task" in v
                for v in found), found
     assert not any("upward" in v for v in found)
 
 
 def test_a_planted_private_import_and_an_unplaced_module_fail(tmp_path):
     copy = _copy(tmp_path)
-    (copy / "stray.py").write_text("from chasebook.ngnet import _softmax\n")
-    with open(copy / "qlearning.py", "a") as f:
+    (copy / "stray.py").write_text("from chasebook.model.ngnet import _softmax\n")
+    with open(copy / "learner" / "qlearning.py", "a") as f:
         f.write("\nimport matplotlib.pyplot\n")
     found = violations(copy, LAYERS)
     assert any("stray: not in the layers contract" in v for v in found), found
     assert any("private name(s) ['_softmax']" in v for v in found), found
-    assert any("qlearning: numerical core imports matplotlib.pyplot" in v for v in found), found
+    assert any("learner: numerical core imports matplotlib.pyplot" in v for v in found), found
 
 
 def test_cycle_finder_on_synthetic_graphs():

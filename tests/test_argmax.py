@@ -6,14 +6,14 @@ import math
 
 import numpy as np
 import pytest
+from _stacks import underflow_cluster
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from chasebook.argmax import Mesh, brute_force_argmax, disc_grid, mesh_search, ngnet_mesh_search
-from chasebook.config import ChaseConfig
-from chasebook.ngnet import log_gaussians, predict
-
-from _stacks import underflow_cluster
+from chasebook.base.config import ChaseConfig
+from chasebook.learner.argmax import (Mesh, brute_force_argmax, disc_grid, mesh_search,
+                                      ngnet_mesh_search)
+from chasebook.model.ngnet import log_gaussians, predict
 
 HYP = settings(max_examples=40, deadline=None)
 
@@ -223,7 +223,7 @@ def random_stack(seed: int, p: int, m: int = 12, alpha_range=(1.0, 12.0)):
 
 
 def direct_q(state, centres, alphas, weights):
-    """Q(s, .) of one network, evaluated by chasebook.ngnet.predict (log domain)."""
+    """Q(s, .) of one network, evaluated by chasebook.model.ngnet.predict (log domain)."""
     def f(actions):
         x = np.concatenate([np.broadcast_to(state, (len(actions), 4)), actions], axis=-1)
         return predict(x, centres, alphas, weights[:, None])[:, 0]
@@ -302,8 +302,8 @@ def test_fallback_where_the_factorised_sums_underflow(seed):
     redo those networks in the log domain and agree with the direct evaluation.  The weights
     peak inside the cluster, so the maximum lies where Q varies smoothly (no exact plateaus
     whose ties could be broken differently by rounding)."""
-    from chasebook.argmax import level_values, state_exponents
-    from chasebook.mesh import UNDERFLOW
+    from chasebook.learner.argmax import level_values, state_exponents
+    from chasebook.model.mesh import UNDERFLOW
 
     state, centres, alphas, weights = underflow_cluster(seed)
     # set-up check: the level-0 factorised denominators vanish at some valid candidates

@@ -7,10 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from chasebook.baselines import HEURISTIC_NEAR, PARALLEL_AGENTS, heuristic_policy, random_policy
-from chasebook.chase import (AGENTS, CASE_1, ChaseEnv, distances, observations, reward_case,
-                             vector_norm)
-from chasebook.config import ChaseConfig
+from chasebook.base.config import ChaseConfig
+from chasebook.task.baselines import (HEURISTIC_NEAR, PARALLEL_AGENTS, heuristic_policy,
+                                      random_policy)
+from chasebook.task.chase import AGENTS, CASE_1, distances, observations, reward_case, vector_norm
+from chasebook.task.env import ChaseEnv
 
 CONFIG = ChaseConfig()
 L = CONFIG.world_size
@@ -153,6 +154,6 @@ def test_a_dict_must_name_one_pair_of_chasers():
 
 def test_the_pettingzoo_view_uses_these_names():
     pytest.importorskip("pettingzoo")
-    from chasebook.pettingzoo_env import AGENT_NAMES
+    from chasebook.envs.pettingzoo_env import AGENT_NAMES
 
     assert AGENT_NAMES is PARALLEL_AGENTS

@@ -43,7 +43,6 @@ from pathlib import Path
 from urllib.parse import urljoin, urlsplit
 
 import pytest
-
 from _browser import CHROMIUM, CHROMIUM_ARGS, unavailable
 
 pytestmark = pytest.mark.browser

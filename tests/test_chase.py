@@ -11,14 +11,15 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from chasebook.chase import (AGENTS, CASE_1, CASE_2, CASE_NEITHER, CASE_ONE_IN_ZONE, ChaseEnv,
-                             apply_move, executed_move, assess, capture_probability, distances,
-                             draw_step_randomness, initial_positions, minimal_image,
-                             observations, prey_step, reward_case,
-                             rewards_from_case, split_step_uniforms, step_positions,
-                             uniform_disc_from_uniforms, vector_norm, wrap_position)
-from chasebook import detmath
-from chasebook.config import ChaseConfig
+from chasebook.base import detmath
+from chasebook.base.config import ChaseConfig
+from chasebook.task.chase import (AGENTS, CASE_1, CASE_2, CASE_NEITHER, CASE_ONE_IN_ZONE,
+                                  apply_move, assess, capture_probability, distances,
+                                  draw_step_randomness, executed_move, initial_positions,
+                                  minimal_image, observations, prey_step, reward_case,
+                                  rewards_from_case, split_step_uniforms, step_positions,
+                                  uniform_disc_from_uniforms, vector_norm, wrap_position)
+from chasebook.task.env import ChaseEnv
 
 CONFIG = ChaseConfig()
 L = CONFIG.world_size
@@ -470,7 +471,7 @@ def test_env_follows_the_random_stream_contract():
 
 def test_env_equals_a_batched_simulation_bitwise():
     """B independent envs and one batched pure simulation give identical trajectories."""
-    from chasebook.baselines import heuristic_policy
+    from chasebook.task.baselines import heuristic_policy
 
     seeds = list(range(100, 116))
     envs = [ChaseEnv(seed=s) for s in seeds]
@@ -778,8 +779,8 @@ def test_b_sees_a_protocol_errors_name_the_call():
 
 def test_parallel_apis_refuse_b_sees_a():
     pytest.importorskip("pettingzoo")
-    from chasebook.gym_env import ChaseSingleAgentEnv
-    from chasebook.pettingzoo_env import ChaseParallelEnv
+    from chasebook.envs.gym_env import ChaseSingleAgentEnv
+    from chasebook.envs.pettingzoo_env import ChaseParallelEnv
 
     config = ChaseConfig(decision_order="a_then_b")
     for make in (ChaseParallelEnv, ChaseSingleAgentEnv):

@@ -9,11 +9,10 @@ import sys
 import numpy as np
 import pytest
 
-from chasebook import ChaseConfig, load_agents, load_result
-from chasebook import experiments as ex
-from chasebook.situations import SITUATIONS
-from chasebook import plotting
+from chasebook import ChaseConfig, load_agents, load_result, plotting
 from chasebook.cli import main
+from chasebook.study import experiments as ex
+from chasebook.task.situations import SITUATIONS
 
 
 @pytest.fixture(scope="module")
@@ -148,12 +147,12 @@ def test_ctrl_c_stops_with_one_line_and_keeps_finished_trials(tmp_path):
 
 
 def test_out_is_checked_before_any_training(tmp_path, capsys, monkeypatch):
-    import chasebook.engine
+    import chasebook.learning.engine
 
     def no_training(*args, **kwargs):
         raise AssertionError("training started before --out was checked")
 
-    monkeypatch.setattr(chasebook.engine, "train_batch", no_training)
+    monkeypatch.setattr(chasebook.learning.engine, "train_batch", no_training)
     (tmp_path / "file").write_text("x")
     for out in ("file", "file/sub"):
         assert main(["train", "--episodes", "5", "--out", str(tmp_path / out)]) == 2

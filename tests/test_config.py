@@ -1,4 +1,4 @@
-"""Tests of :class:`chasebook.config.ChaseConfig`: paper defaults (§3.4 of Tamakoshi & Ishii
+"""Tests of :class:`chasebook.base.config.ChaseConfig`: paper defaults (§3.4 of Tamakoshi & Ishii
 (2002)), validation, derived quantities and (de)serialisation."""
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from chasebook.config import ChaseConfig
+from chasebook.base.config import ChaseConfig
 
 HYP = settings(max_examples=60, deadline=None)
 
@@ -162,7 +162,7 @@ def test_every_field_has_a_docstring():
 
 # ---------------------------------------------------------------- the rules (FIELD_RULES)
 def test_every_field_has_a_rule_and_every_rule_a_field():
-    from chasebook.config import FIELD_RULES
+    from chasebook.base.config import FIELD_RULES
 
     assert set(FIELD_RULES) == {f.name for f in dataclasses.fields(ChaseConfig)}
 

@@ -1,4 +1,4 @@
-"""chasebook.cooperation: the angle A-prey-B on hand-placed positions, the independent
+"""chasebook.study.cooperation: the angle A-prey-B on hand-placed positions, the independent
 pursuers, the episode measures on a hand-made track, and a small run of the whole comparison
 on two committed trials (its reuse of the package's evaluation, determinism, bad input)."""
 
@@ -11,8 +11,8 @@ import pandas as pd
 import pytest
 
 from chasebook import ChaseConfig, QAgent, evaluate, evaluate_policy, load_agents
-from chasebook import cooperation as co
-from chasebook.study import committed_agent_paths
+from chasebook.study import cooperation as co
+from chasebook.study.annealing import committed_agent_paths
 
 L = 7.0
 CFG = ChaseConfig.headline()

@@ -1,6 +1,6 @@
-"""The package's own elementary functions (chasebook.detmath) and their compiled twins
-(chasebook._numba_math): bit for bit equal to each other, about 1 ulp from the C library, and the
-only way the numerical core evaluates exp, log, sin, cos, powers and normal draws."""
+"""The package's own elementary functions (chasebook.base.detmath) and their compiled twins
+(chasebook.kernels.jitmath): bit for bit equal to each other, about 1 ulp from the C library, and
+the only way the numerical core evaluates exp, log, sin, cos, powers and normal draws."""
 
 from __future__ import annotations
 
@@ -13,8 +13,11 @@ import numpy as np
 import pytest
 from numba import njit
 
-from chasebook import _numba_math as nm
-from chasebook import _numba_search, _numba_update, _numba_world, detmath
+from chasebook.base import detmath
+from chasebook.kernels import jitmath as nm
+from chasebook.kernels import search as _numba_search
+from chasebook.kernels import update as _numba_update
+from chasebook.kernels import world as _numba_world
 
 PACKAGE = Path(detmath.__file__).resolve().parent
 
@@ -182,9 +185,9 @@ def test_recorded_source_digests_are_current():
     """numba's cache does not see a change in another module: every kernel module records the
     digest of the math it was compiled against, and editing that string re-stamps the file."""
     stale = []
-    if nm.DETMATH_DIGEST != nm.source_digest("detmath"):
-        stale.append(f"_numba_math.DETMATH_DIGEST = {nm.source_digest('detmath')!r}")
-    want = nm.source_digest("detmath", "_numba_math")
+    if nm.DETMATH_DIGEST != nm.source_digest("base.detmath"):
+        stale.append(f"kernels.jitmath.DETMATH_DIGEST = {nm.source_digest('base.detmath')!r}")
+    want = nm.source_digest("base.detmath", "kernels.jitmath")
     for module in (_numba_search, _numba_update, _numba_world):
         if module.MATH_DIGEST != want:
             stale.append(f"{module.__name__}.MATH_DIGEST = {want!r}")
@@ -193,11 +196,13 @@ def test_recorded_source_digests_are_current():
 
 
 # ------------------------------------------------------------------ what the core may call
-CORE = ("config", "mesh", "detmath", "ngnet", "chase", "argmax", "baselines", "qlearning",
-        "rollout", "training", "evaluation", "engine", "tabular", "grid_pursuit",
-        "pettingzoo_env", "gym_env", "_numba_math", "_numba_search", "_numba_update",
-        "_numba_world", "situations", "experiments", "diagnostics", "env_options", "policies",
-        "fig7", "drl")
+CORE = ("base/config", "model/mesh", "base/detmath", "model/ngnet", "task/chase", "task/actions",
+        "task/env", "learner/argmax", "task/baselines", "learner/qlearning", "learner/rollout",
+        "learning/training", "learning/evaluation", "learning/engine", "learner/tabular",
+        "task/grid_pursuit", "envs/pettingzoo_env", "envs/gym_env", "kernels/jitmath",
+        "kernels/search", "kernels/update", "kernels/world", "task/situations",
+        "study/experiments", "study/diagnostics", "envs/options", "envs/policies", "study/fig7",
+        "study/drl")
 """the modules whose floating-point values reach a trajectory, an evaluation or a reported
 direction"""
 
@@ -238,7 +243,7 @@ def _violations(path: Path) -> list[str]:
 def test_the_core_calls_no_machine_dependent_function():
     found = []
     for name in CORE:
-        found += _violations(PACKAGE / f"{name}.py")
+        found += _violations(PACKAGE.parent / f"{name}.py")
     allowed = {"detmath.py"}          # defines the functions (math.ldexp of exact powers only)
     found = [f for f in found if f.split(":")[0] not in allowed]
     assert not found, found

@@ -1,4 +1,4 @@
-"""chasebook.drl: the deep-RL grid, its shaping, a tiny smoke run, and the committed tables.
+"""chasebook.study.drl: the deep-RL grid, its shaping, a tiny smoke run, and the committed tables.
 
 The SB3 parts skip without the extra ``chasebook[drl]``; the checks of the committed tables
 need neither SB3 nor PyTorch.
@@ -12,9 +12,9 @@ import math
 import numpy as np
 import pytest
 
-from chasebook import drl
-from chasebook.config import ChaseConfig
-from chasebook.study import DATA_DIR
+from chasebook.base.config import ChaseConfig
+from chasebook.study import drl
+from chasebook.study.annealing import DATA_DIR
 
 RUNS = DATA_DIR / "drl_runs.csv"
 SUMMARY = DATA_DIR / "drl_summary.csv"
@@ -50,7 +50,7 @@ def test_shaping_reward_per_step_is_exact():
 
 def test_shaping_telescopes_over_episodes():
     pytest.importorskip("gymnasium")
-    from chasebook.gym_env import make_single_agent_env
+    from chasebook.envs.gym_env import make_single_agent_env
 
     config = ChaseConfig.headline(max_steps=15)
     env = drl.shaped_env(make_single_agent_env(config, partner="heuristic"))
@@ -75,8 +75,8 @@ def test_shaping_telescopes_over_episodes():
 
 def test_vec_shaping_matches_the_gymnasium_wrapper():
     pytest.importorskip("stable_baselines3")
-    from chasebook.gym_env import make_single_agent_env
-    from chasebook.sb3_support import single_agent_vec_env
+    from chasebook.envs.gym_env import make_single_agent_env
+    from chasebook.envs.sb3_support import single_agent_vec_env
 
     config = ChaseConfig.headline(max_steps=15)
     vec = drl.vec_shaping(single_agent_vec_env(1, config, seed=5), config.beta)

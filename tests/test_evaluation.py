@@ -1,18 +1,19 @@
-"""Tests of evaluation without learning (:mod:`chasebook.evaluation`): learned greedy chasers
-and the random / heuristic baselines on shared, seeded episodes."""
+"""Tests of evaluation without learning (:mod:`chasebook.learning.evaluation`): learned greedy
+chasers and the random / heuristic baselines on shared, seeded episodes."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from chasebook.chase import AGENTS, ChaseEnv, initial_positions
-from chasebook.config import ChaseConfig
-from chasebook.evaluation import (EvalResult, episode_generators, evaluate, evaluate_policy,
-                                  run_episodes)
-from chasebook.ngnet import NGnet
-from chasebook.qlearning import QAgent, init_q_networks
-from chasebook.training import trial_generators
+from chasebook.base.config import ChaseConfig
+from chasebook.learner.qlearning import QAgent, init_q_networks
+from chasebook.learning.evaluation import (EvalResult, episode_generators, evaluate,
+                                           evaluate_policy, run_episodes)
+from chasebook.learning.training import trial_generators
+from chasebook.model.ngnet import NGnet
+from chasebook.task.chase import AGENTS, initial_positions
+from chasebook.task.env import ChaseEnv
 
 CFG = ChaseConfig(max_steps=20, n_units=10)
 
@@ -142,8 +143,8 @@ def test_run_episodes_rejects_invalid_actions():
 def test_b_sees_a_in_evaluation_asks_the_policy_again_after_a_s_move():
     """Under decision_order 'a_then_b' each step calls the policy twice: A's action from the
     first call, B's from the observations after A's move (its view of the prey unchanged)."""
-    from chasebook.baselines import heuristic_policy
-    from chasebook.evaluation import episode_generators, run_episodes
+    from chasebook.learning.evaluation import episode_generators, run_episodes
+    from chasebook.task.baselines import heuristic_policy
 
     config = ChaseConfig(max_steps=15, decision_order="a_then_b")
     seen = []

@@ -1,4 +1,4 @@
-"""chasebook.fig7: Fig. 7 against pursuit, and the dense maximum beside the mesh search's."""
+"""chasebook.study.fig7: Fig. 7 against pursuit, and the dense maximum beside the mesh search's."""
 
 from __future__ import annotations
 
@@ -8,9 +8,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from chasebook import ChaseConfig, NGnet, QAgent, fig7, study
-from chasebook.situations import PAPER_DIRECTIONS, SITUATIONS, situation_observation
-from chasebook.stats import clopper_pearson_interval, holm
+from chasebook import ChaseConfig, NGnet, QAgent
+from chasebook.study import annealing as study
+from chasebook.study import fig7
+from chasebook.study.stats import clopper_pearson_interval, holm
+from chasebook.task.situations import PAPER_DIRECTIONS, SITUATIONS, situation_observation
 
 OFF = math.degrees(math.atan2(0.6, 0.7))       # 40.601...: B-1 and B-3, pursuit vs the paper
 

@@ -24,8 +24,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from chasebook import ChaseConfig, load_agents, load_result, save_agents, save_result, train
+from chasebook.base.config import FIELD_RULES
 from chasebook.cli import main
-from chasebook.config import FIELD_RULES
 
 TINY = ChaseConfig(max_steps=10, n_units=4, snapshot_every=1)
 FIELDS = [f.name for f in dataclasses.fields(ChaseConfig)]

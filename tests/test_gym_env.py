@@ -28,13 +28,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 from gymnasium.spaces.utils import flatdim, flatten_space  # noqa: E402
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
-from chasebook.baselines import heuristic_policy  # noqa: E402
-from chasebook.chase import ChaseEnv  # noqa: E402
-from chasebook.config import ChaseConfig  # noqa: E402
-from chasebook.qlearning import QAgent  # noqa: E402
-from chasebook.gym_env import (ENV_ID, CaptureAwareTimeLimit, ChaseSingleAgentEnv,  # noqa: E402
-                               make_single_agent_env)
-from chasebook.spaces import Disc  # noqa: E402
+from chasebook.base.config import ChaseConfig  # noqa: E402
+from chasebook.envs.gym_env import (ENV_ID, CaptureAwareTimeLimit,  # noqa: E402
+                                    ChaseSingleAgentEnv, make_single_agent_env)
+from chasebook.envs.spaces import Disc  # noqa: E402
+from chasebook.learner.qlearning import QAgent  # noqa: E402
+from chasebook.task.baselines import heuristic_policy  # noqa: E402
+from chasebook.task.env import ChaseEnv  # noqa: E402
 
 SHORT = ChaseConfig(max_steps=60)
 ROOT = Path(__file__).resolve().parent.parent
@@ -55,17 +55,17 @@ class Refuse(importlib.abc.MetaPathFinder):
 if sys.argv[1:] == ["block"]:
     sys.meta_path.insert(0, Refuse())
 import gymnasium
-from chasebook.config import ChaseConfig
-from chasebook.gym_env import ENV_ID
-from chasebook.spaces import Disc
+from chasebook.base.config import ChaseConfig
+from chasebook.envs.gym_env import ENV_ID
+from chasebook.envs.spaces import Disc
 
 if sys.argv[1:] == ["block"]:
     try:
-        import chasebook.pettingzoo_env
+        import chasebook.envs.pettingzoo_env
     except ImportError as exc:
         assert "pip install chasebook[pettingzoo]" in str(exc), exc
     else:
-        raise AssertionError("chasebook.pettingzoo_env imported without PettingZoo")
+        raise AssertionError("chasebook.envs.pettingzoo_env imported without PettingZoo")
     assert not any(m.split(".")[0] in ("pettingzoo", "supersuit") for m in sys.modules)
 
 env = gymnasium.make(ENV_ID, config=ChaseConfig(max_steps=60), action_space="disc")
@@ -223,9 +223,9 @@ def test_a_capture_on_the_last_step_is_not_a_truncation():
 
 def test_gymnasium_make_works_in_a_fresh_interpreter():
     code = ("import gymnasium\n"
-            "env = gymnasium.make('chasebook.gym_env:chasebook/Chase-v0')\n"
+            "env = gymnasium.make('chasebook.envs.gym_env:chasebook/Chase-v0')\n"
             "assert env.spec.max_episode_steps == 200\n"
-            "import chasebook.gym_env\n"
+            "import chasebook.envs.gym_env\n"
             "gymnasium.make('chasebook/Chase-v0', dtype='float32').reset(seed=0)\n")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=120)
@@ -237,7 +237,7 @@ def test_the_gymnasium_entry_point_registers_the_id():
     no longer reads it): the name is a namespace, the value a function that registers."""
     declared = tomllib.loads((ROOT / "pyproject.toml").read_text())
     value = declared["project"]["entry-points"]["gymnasium.envs"]["chasebook"]
-    assert value == "chasebook.env_options:register_envs"
+    assert value == "chasebook.envs.options:register_envs"
     installed = {ep.name: ep for ep in entry_points(group="gymnasium.envs")}
     if "chasebook" not in installed:
         pytest.skip("the installed metadata predates the entry point: pip install -e .")
@@ -247,7 +247,7 @@ def test_the_gymnasium_entry_point_registers_the_id():
             "(ep,) = [e for e in entry_points(group='gymnasium.envs') if e.name == 'chasebook']\n"
             "ep.load()()\n"
             "import sys\n"
-            "assert 'chasebook.gym_env' not in sys.modules\n"
+            "assert 'chasebook.envs.gym_env' not in sys.modules\n"
             "env = gymnasium.make('chasebook/Chase-v0')\n"
             "assert env.spec.max_episode_steps == 200\n")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

@@ -1,4 +1,4 @@
-"""Tests of saving and loading agents and training results (:mod:`chasebook.io`)."""
+"""Tests of saving and loading agents and training results (:mod:`chasebook.learning.io`)."""
 
 from __future__ import annotations
 
@@ -8,11 +8,11 @@ import struct
 import numpy as np
 import pytest
 
-from chasebook.config import ChaseConfig
-from chasebook.io import (FORMAT_VERSION, _npy_bytes, _write_document, _write_members,
-                          load_agents, load_result, save_agents, save_result)
-from chasebook.qlearning import QAgent
-from chasebook.training import train
+from chasebook.base.config import ChaseConfig
+from chasebook.learner.qlearning import QAgent
+from chasebook.learning.io import (FORMAT_VERSION, _npy_bytes, _write_document, _write_members,
+                                   load_agents, load_result, save_agents, save_result)
+from chasebook.learning.training import train
 
 CFG = ChaseConfig(max_steps=15, n_units=10, snapshot_every=1)
 
@@ -130,7 +130,7 @@ def test_garbage_bytes(tmp_path):
         load_result(path)
 
 
-FLIP_BUG = ("chasebook/io.py _read does not catch zlib.error: the members are now "
+FLIP_BUG = ("chasebook/learning/io.py _read does not catch zlib.error: the members are now "
             "ZIP_DEFLATED, and a corrupted byte in a compressed member makes the inflater "
             "raise zlib.error (about 30% of single-byte flips in the members), which escapes "
             "instead of ValueError")
@@ -167,7 +167,7 @@ def central_directory_entries(raw: bytes):
         pos = raw.find(b"PK\x01\x02", pos + 4)
 
 
-IO_ZIP_BUG = ("chasebook/io.py _read catches (BadZipFile, EOFError, OSError, ValueError, "
+IO_ZIP_BUG = ("chasebook/learning/io.py _read catches (BadZipFile, EOFError, OSError, ValueError, "
               "KeyError) only: a corrupted zip directory can make zipfile raise "
               "NotImplementedError (unknown compression method, version, flag bits 5-6) or "
               "RuntimeError (encryption flag), which escape instead of ValueError")
@@ -303,7 +303,7 @@ def test_result_with_inconsistent_arrays(tmp_path, result):
         load_result(path)
 
 
-RESULT_CHECK_BUG = ("chasebook/io.py load_result checks only the per-episode arrays against "
+RESULT_CHECK_BUG = ("chasebook/learning/io.py load_result checks only the per-episode arrays against "
                     "steps: snapshot arrays are never checked against the configuration "
                     "(n_units) or against snapshot_episodes, so a mismatched result loads "
                     "silently and result.agents() builds networks of the wrong size")
@@ -317,7 +317,7 @@ def test_result_with_n_units_changed_in_metadata(tmp_path, result):
         load_result(path)
 
 
-META_BUG = ("chasebook/io.py: metadata that is valid JSON but not the expected object "
+META_BUG = ("chasebook/learning/io.py: metadata that is valid JSON but not the expected object "
             "escapes as KeyError (no 'seed' in load_result) or AttributeError (a JSON list: "
             "meta.get in _read) instead of ValueError")
 

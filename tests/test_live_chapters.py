@@ -8,7 +8,6 @@ from pathlib import Path
 
 import nbformat
 import pytest
-
 from _browser import load_tool
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -75,7 +74,7 @@ def test_citations_are_author_year_and_listed():
 
 def test_literalinclude_becomes_the_included_code():
     converter = live.Converter("x", INDEX, WORKS, ROOT / "book", lambda n, s: n, lambda n: n)
-    text = converter.markdown("```{literalinclude} ../chasebook/ngnet.py\n:language: python\n"
+    text = converter.markdown("```{literalinclude} ../chasebook/model/ngnet.py\n:language: python\n"
                               ":pyobject: log_gaussians\n```")
     assert text.startswith("```python\ndef log_gaussians(")
     assert text.rstrip().endswith("```") and "{literalinclude}" not in text

@@ -35,7 +35,6 @@ import urllib.request
 from pathlib import Path
 
 import pytest
-
 from _browser import CHROMIUM, CHROMIUM_ARGS, load_tool, unavailable
 
 pytestmark = pytest.mark.browser

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from chasebook.ngnet import NGnet, activations, gradients, log_gaussians, predict, sgd_step
+from chasebook.model.ngnet import NGnet, activations, gradients, log_gaussians, predict, sgd_step
 
 HYP = settings(max_examples=80, deadline=None)
 

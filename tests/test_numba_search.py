@@ -1,7 +1,7 @@
-"""Tests of the numba kernel for the NGnet mesh search (chasebook._numba_search).
+"""Tests of the numba kernel for the NGnet mesh search (chasebook.kernels.search).
 
-The kernel must return the same actions as :func:`chasebook.argmax.ngnet_mesh_search` (bit for
-bit), values within 1e-12 of it, and the same tie-breaking.  One caveat is tested explicitly
+The kernel must return the same actions as :func:`chasebook.learner.argmax.ngnet_mesh_search` (bit
+for bit), values within 1e-12 of it, and the same tie-breaking.  One caveat is tested explicitly
 instead of assumed away: where Q(s, .) is flat to rounding (one unit dominates every candidate
 -- large alphas, or a state far from all but one centre), the "maximum" is decided by the last
 bit of each implementation's rounding; the NumPy version then disagrees with the direct
@@ -14,15 +14,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from _stacks import underflow_cluster
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from chasebook import _numba_search as nbs
-from chasebook.argmax import Mesh, mesh_search
-from chasebook.argmax import ngnet_mesh_search_numpy as ngnet_mesh_search
-from chasebook.ngnet import LOG_2PI, predict
-
-from _stacks import underflow_cluster
+from chasebook.kernels import search as nbs
+from chasebook.learner.argmax import Mesh, mesh_search
+from chasebook.learner.argmax import ngnet_mesh_search_numpy as ngnet_mesh_search
+from chasebook.model.ngnet import LOG_2PI, predict
 
 DEFAULT = Mesh()
 PAPER = Mesh(points=9, radii=tuple(0.95 * 0.05 ** n for n in range(4)))
@@ -49,7 +48,7 @@ def random_stack(rng, p, m=50, ns=4, alpha_range=(1.0, 30.0), state_scale=1.0):
 
 
 def direct_q(state, centres, alphas, weights):
-    """Q(s, .) of one network by chasebook.ngnet.predict (log domain)."""
+    """Q(s, .) of one network by chasebook.model.ngnet.predict (log domain)."""
     ns = state.shape[0]
 
     def f(actions):

@@ -1,7 +1,7 @@
-"""Tests of the compiled world step and Q-learning update (chasebook._numba_world,
-chasebook._numba_update), of the compiled loop of the batched engine and of the backend switch.
+"""Tests of the compiled world step and Q-learning update (chasebook.kernels.world,
+chasebook.kernels.update), of the compiled loop of the batched engine and of the backend switch.
 
-* The world step must be *bitwise* the reference :func:`chasebook.chase.step_positions` (every
+* The world step must be *bitwise* the reference :func:`chasebook.task.chase.step_positions` (every
   field of the StepOutcome, on any input, including the wrap-around edge cases): it performs
   only correctly rounded operations in the reference's order and leaves cos, sin and exp to
   NumPy.
@@ -20,20 +20,20 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from chasebook import _numba_math as nmath
-from chasebook import _numba_search as nsearch
-from chasebook import _numba_update as nupdate
-from chasebook import _numba_world as nworld
-from chasebook import engine
-from chasebook.backends import step_backend
-from chasebook.chase import (observations, step_positions, uniform_disc_from_uniforms,
-                             wrap_position)
-from chasebook.config import ChaseConfig
-from chasebook.engine import train_batch
-from chasebook.mesh import Mesh
-from chasebook.ngnet import predict, sgd_step
-from chasebook.qlearning import blended_target, init_q_networks, q_learning_step, td_target
-from chasebook.training import train
+from chasebook.base.backends import step_backend
+from chasebook.base.config import ChaseConfig
+from chasebook.kernels import jitmath as nmath
+from chasebook.kernels import search as nsearch
+from chasebook.kernels import update as nupdate
+from chasebook.kernels import world as nworld
+from chasebook.learner.qlearning import blended_target, init_q_networks, q_learning_step, td_target
+from chasebook.learning import engine
+from chasebook.learning.engine import train_batch
+from chasebook.learning.training import train
+from chasebook.model.mesh import Mesh
+from chasebook.model.ngnet import predict, sgd_step
+from chasebook.task.chase import (observations, step_positions, uniform_disc_from_uniforms,
+                                  wrap_position)
 
 CONFIG = ChaseConfig()
 L = CONFIG.world_size
@@ -397,7 +397,7 @@ def test_compiled_loop_close_to_the_numpy_update(monkeypatch):
 
 
 def test_evaluation_is_the_same_with_either_world_step(monkeypatch):
-    from chasebook.evaluation import evaluate_policy
+    from chasebook.learning.evaluation import evaluate_policy
 
     config = ChaseConfig(max_steps=60, world_size=4.0)
     monkeypatch.delenv("CHASEBOOK_STEP_BACKEND", raising=False)
@@ -411,7 +411,7 @@ def test_evaluation_is_the_same_with_either_world_step(monkeypatch):
 
 
 def test_reset_is_initial_positions_and_observations_bitwise():
-    from chasebook.chase import initial_positions
+    from chasebook.task.chase import initial_positions
 
     config = CONFIG.replace(world_size=3.0)
     b = 50
@@ -434,7 +434,7 @@ def test_reset_is_initial_positions_and_observations_bitwise():
 @pytest.mark.parametrize("n", list(range(0, 300)) + [511, 512, 513, 1000, 1024, 1031, 2049,
                                                      4096 + 17, 20000])
 def test_pairwise_sum_is_np_sum(n):
-    """The kernels' pairwise sum (chasebook._numba_math) is bitwise ``np.sum`` of a contiguous
+    """The kernels' pairwise sum (chasebook.kernels.jitmath) is bitwise ``np.sum`` of a contiguous
     row, below and beyond NumPy's block of 128 terms."""
     rng = np.random.default_rng(n)
     a = rng.standard_normal(n + 7) * np.exp(rng.uniform(-20, 20, n + 7))

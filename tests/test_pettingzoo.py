@@ -5,8 +5,8 @@ baselines on its observations (optional extra ``chasebook[pettingzoo]``)."""
 from __future__ import annotations
 
 import math
-from pathlib import Path
 import warnings
+from pathlib import Path
 
 import matplotlib
 
@@ -32,12 +32,12 @@ from pettingzoo.test import (api_test, parallel_api_test, parallel_seed_test,  #
                              render_test)
 from pettingzoo.utils.conversions import parallel_to_aec  # noqa: E402
 
-from chasebook.baselines import heuristic_policy  # noqa: E402
-from chasebook.chase import (AGENTS, ChaseEnv, uniform_disc_from_uniforms,  # noqa: E402
-                             vector_norm)
-from chasebook.config import ChaseConfig  # noqa: E402
-from chasebook.pettingzoo_env import (AGENT_NAMES, CHASER_OF, PACKAGE_AGENT,  # noqa: E402
-                                      ChaseParallelEnv, Disc, action_in_disc)
+from chasebook.base.config import ChaseConfig  # noqa: E402
+from chasebook.envs.pettingzoo_env import (AGENT_NAMES, CHASER_OF, PACKAGE_AGENT,  # noqa: E402
+                                           ChaseParallelEnv, Disc, action_in_disc)
+from chasebook.task.baselines import heuristic_policy  # noqa: E402
+from chasebook.task.chase import AGENTS, uniform_disc_from_uniforms, vector_norm  # noqa: E402
+from chasebook.task.env import ChaseEnv  # noqa: E402
 
 SHORT = ChaseConfig(max_steps=100)
 # a small torus inside the capture zone and case 1 at any angle from either side: captures

@@ -25,13 +25,12 @@ from matplotlib.figure import Figure  # noqa: E402
 
 import chasebook as cb  # noqa: E402
 import chasebook.plotting as plotting  # noqa: E402
-from chasebook.chase import reward_case  # noqa: E402
-from chasebook.diagnostics import diagnostics  # noqa: E402
-from chasebook.engine import train_batch  # noqa: E402
-from chasebook.experiments import (AblationResult, evaluate_trials,  # noqa: E402
-                                   q_snapshots)
+from chasebook.learning.engine import train_batch  # noqa: E402
 from chasebook.plotting import COLUMN_WIDTH, MIN_FONT_SIZE, smallest_font_size  # noqa: E402
 from chasebook.plotting._common import enforce_min_font, legible  # noqa: E402
+from chasebook.study.diagnostics import diagnostics  # noqa: E402
+from chasebook.study.experiments import AblationResult, evaluate_trials, q_snapshots  # noqa: E402
+from chasebook.task.chase import reward_case  # noqa: E402
 from chasebook.widgets import explorer_frame  # noqa: E402
 
 pytestmark = pytest.mark.filterwarnings("ignore:Animation was deleted without rendering")
@@ -164,7 +163,7 @@ BUILDERS = {
                                                             title="trials"),
     "plot_forest": lambda t: plotting.plot_forest(_sensitivity(), title="flips"),
     "plot_verdict_map": lambda t: plotting.plot_verdict_map(
-        __import__("chasebook.study", fromlist=["x"]).annealing_effects(_map_table()),
+        __import__("chasebook.study.annealing", fromlist=["x"]).annealing_effects(_map_table()),
         title="verdicts"),
     "plot_relapse_maps": lambda t: plotting.plot_relapse_maps(_map_summary(), title="relapses"),
     "plot_cell_curves": lambda t: plotting.plot_cell_curves(
@@ -177,7 +176,7 @@ BUILDERS = {
 
 
 def _sensitivity():
-    from chasebook import study
+    from chasebook.study import annealing as study
 
     table = _map_table()
     reference = table[(table["eta"] == 0.1) & (table["gamma"] == 1.0)]
@@ -186,13 +185,13 @@ def _sensitivity():
 
 
 def _map_table():
-    from chasebook import study
+    from chasebook.study import annealing as study
 
     return study.load_table("annealing_map")
 
 
 def _map_summary():
-    from chasebook import study
+    from chasebook.study import annealing as study
 
     return study.map_summary(_map_table())
 

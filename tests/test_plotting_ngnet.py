@@ -18,11 +18,10 @@ from matplotlib.patches import Circle  # noqa: E402
 
 import chasebook.plotting as plotting  # noqa: E402
 from chasebook import ChaseConfig, NGnet  # noqa: E402
-from chasebook.chase import distances, minimal_image  # noqa: E402
 from chasebook.plotting import (FIG1_POSITIONS, plot_chase_problem,  # noqa: E402
-                                plot_gradient_check, plot_learning_curve,
-                                plot_parameter_paths, plot_regression, plot_units_1d,
-                                plot_units_2d)
+                                plot_gradient_check, plot_learning_curve, plot_parameter_paths,
+                                plot_regression, plot_units_1d, plot_units_2d)
+from chasebook.task.chase import distances, minimal_image  # noqa: E402
 
 
 @pytest.fixture(autouse=True)

@@ -18,12 +18,13 @@ from matplotlib.animation import FuncAnimation  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 import chasebook as cb  # noqa: E402
-from chasebook.chase import CASE_NAMES, minimal_image, reward_case, wrap_position  # noqa: E402
-from chasebook.plotting import (animate_episode, animation_html,  # noqa: E402
-                                plot_capture_within, plot_mesh_coverage, plot_mesh_search,
-                                plot_minimal_image, plot_move_noise, plot_prey_rule,
-                                plot_q_disc, plot_regret_curves, plot_reward_cases,
-                                plot_reward_regions, plot_trajectories, wrap_segments)
+from chasebook.plotting import (animate_episode, animation_html, plot_capture_within,  # noqa: E402
+                                plot_mesh_coverage, plot_mesh_search, plot_minimal_image,
+                                plot_move_noise, plot_prey_rule, plot_q_disc, plot_regret_curves,
+                                plot_reward_cases, plot_reward_regions, plot_trajectories,
+                                wrap_segments)
+from chasebook.task.chase import (CASE_NAMES, minimal_image, reward_case,  # noqa: E402
+                                  wrap_position)
 
 # animations built only to inspect their frames are never rendered; matplotlib warns when they
 # are garbage-collected, whichever test happens to be running then

@@ -10,9 +10,9 @@ import sys
 
 import pytest
 
-from chasebook import provenance
-from chasebook.provenance import (machine_record, provenance_path, read_provenance,
-                                  summary_line, write_provenance)
+from chasebook.base import provenance
+from chasebook.base.provenance import (machine_record, provenance_path, read_provenance,
+                                       summary_line, write_provenance)
 
 
 def test_machine_record_is_json_and_names_versions_and_cpu():
@@ -37,7 +37,7 @@ def test_record_reports_the_target_numba_is_told_to_compile_for():
     """NUMBA_CPU_NAME / NUMBA_CPU_FEATURES change the target numba compiles for: the record
     says so (and lists the variables), while the host stays the host."""
     env = dict(os.environ, NUMBA_CPU_NAME="haswell", NUMBA_CPU_FEATURES="+avx,+avx2,+fma,-avx512f")
-    code = ("import json; from chasebook.provenance import machine_record; "
+    code = ("import json; from chasebook.base.provenance import machine_record; "
             "print(json.dumps(machine_record()))")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                          check=True).stdout

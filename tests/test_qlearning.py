@@ -11,10 +11,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from chasebook.argmax import mesh_search
-from chasebook.config import ChaseConfig
-from chasebook.ngnet import NGnet
-from chasebook.qlearning import QAgent, blended_target, init_q_networks, td_target
+from chasebook.base.config import ChaseConfig
+from chasebook.learner.argmax import mesh_search
+from chasebook.learner.qlearning import QAgent, blended_target, init_q_networks, td_target
+from chasebook.model.ngnet import NGnet
 
 HYP = settings(max_examples=40, deadline=None)
 TINY = ChaseConfig(n_units=10)
@@ -200,7 +200,7 @@ def test_search_is_greedy_with_the_path_of_the_generic_search(seed):
     for got, want in zip(found.path, ref.path):
         assert np.array_equal(got, want)
     assert found.evaluations == ref.evaluations
-    from chasebook.mesh import Mesh
+    from chasebook.model.mesh import Mesh
 
     fine = Mesh(points=21, radii=(0.95, 0.2, 0.05, 0.01, 0.002))
     ref_fine = mesh_search(lambda a: agent.q_values(obs, a), fine)

@@ -7,8 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from chasebook import ChaseConfig, load_agents, study
-from chasebook.experiments import baselines
+from chasebook import ChaseConfig, load_agents
+from chasebook.study import annealing as study
+from chasebook.study.experiments import baselines
 
 pytestmark = pytest.mark.slow  # recomputes the README's numbers from the committed tables
 
@@ -72,7 +73,7 @@ def test_readme_quotes_the_fig7_counts():
     counts = study.fig7_counts(study.fig7_errors(agents_b))
     within = ", ".join(str(c["within"]) for c in list(counts.values())[:2])
     assert f"in {within} and {counts['B-3']['within']} of 10 trials" in README
-    from chasebook import fig7
+    from chasebook.study import fig7
     against = fig7.fig7_against_pursuit(fig7.fig7_table(agents_b)).set_index("situation")
     for name in ("B-1", "B-3"):
         r = against.loc[name]
@@ -82,7 +83,7 @@ def test_readme_quotes_the_fig7_counts():
 
 
 def test_readme_quotes_the_cooperation_measure():
-    from chasebook import cooperation
+    from chasebook.study import cooperation
 
     tables = cooperation.cooperation_tables()
     s = tables.summary.set_index(["kind", "measure"])

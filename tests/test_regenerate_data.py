@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from chasebook import study
+from chasebook.study import annealing as study
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "tools" / "regenerate_data.py"
@@ -36,7 +36,7 @@ def test_dry_run_lists_every_documented_command(tmp_path):
     for name, command in study.CURVES.items():
         # the curves command as documented, writing into --data-dir
         store = command.split()[4]
-        assert f"python -m chasebook.study curves {store} " in out
+        assert f"python -m chasebook.study.annealing curves {store} " in out
         assert f"{name}.csv" in out
     sweeps = [line for line in out.splitlines() if "chasebook.cli sweep" in line]
     assert len(sweeps) == len(study.TABLES)
@@ -64,10 +64,12 @@ def _script():
 
 def test_trial_sources_are_the_files_trials_run():
     sources = _script().trial_sources()
-    for name in ("engine.py", "sweep.py", "config.py", "io.py", "cli.py", "_numba_search.py",
-                 "_numba_update.py", "_numba_world.py"):
+    for name in ("learning/engine.py", "study/sweep/runner.py", "base/config.py", "learning/io.py",
+                 "cli.py", "kernels/search.py", "kernels/update.py", "kernels/world.py",
+                 "task/chase.py", "task/env.py"):
         assert name in sources
-    for name in ("verify.py", "provenance.py", "study.py", "bench.py", "widgets.py"):
+    for name in ("study/verify.py", "base/provenance.py", "study/annealing.py", "bench.py",
+                 "widgets.py"):
         assert name not in sources
     assert not any(name.startswith("plotting/") for name in sources)
 
@@ -78,12 +80,12 @@ def test_a_store_of_other_sources_is_refused_naming_the_change(tmp_path):
     store.mkdir(parents=True)
     (store / "manifest.json").write_text("{}")
     sources = _script().trial_sources()
-    sources["config.py"] = "0" * 64
+    sources["base/config.py"] = "0" * 64
     (work / "sensitivity-max_steps.sources.json").write_text(json.dumps({"files": sources}))
     done = _run("--only", "sensitivity_max_steps", "--work-dir", str(work),
                 "--data-dir", str(tmp_path / "data"))
     assert done.returncode == 1
-    assert "the trial sources changed since it was started: chasebook/config.py;" in done.stderr
+    assert "the trial sources changed since it was started: chasebook/base/config.py;" in done.stderr
     assert "--fresh" in done.stderr and "--resume-changed" in done.stderr
     assert not (tmp_path / "data").exists()
 

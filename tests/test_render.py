@@ -16,12 +16,14 @@ from matplotlib import animation  # noqa: E402
 from matplotlib.colors import to_rgb  # noqa: E402
 from PIL import Image  # noqa: E402
 
-from chasebook.baselines import heuristic_policy  # noqa: E402
-from chasebook.chase import CHASER_A, CHASER_B, PREY, ChaseEnv  # noqa: E402
-from chasebook.config import ChaseConfig  # noqa: E402
+from chasebook.base.config import ChaseConfig  # noqa: E402
+from chasebook.envs.render import (BACKGROUND_COLOR, FRAME_SIZE, FRAME_STYLE,  # noqa: E402
+                                   ZONE_COLOR, FrameRenderer, HumanWindow, record_episode,
+                                   write_video)
 from chasebook.plotting import AGENT_STYLE  # noqa: E402
-from chasebook.render import (BACKGROUND_COLOR, FRAME_SIZE, FRAME_STYLE, ZONE_COLOR,  # noqa: E402
-                              FrameRenderer, HumanWindow, record_episode, write_video)
+from chasebook.task.baselines import heuristic_policy  # noqa: E402
+from chasebook.task.chase import CHASER_A, CHASER_B, PREY  # noqa: E402
+from chasebook.task.env import ChaseEnv  # noqa: E402
 
 CONFIG = ChaseConfig()          # L = 7, capture radius 1
 L = CONFIG.world_size
@@ -290,7 +292,7 @@ def test_record_episode_with_a_pair_of_models_and_plain_predict(tmp_path):
 
 def test_record_episode_of_a_single_agent_model_is_the_single_agent_episode(tmp_path):
     pytest.importorskip("gymnasium", reason="needs the pettingzoo extra")
-    from chasebook.gym_env import ChaseSingleAgentEnv
+    from chasebook.envs.gym_env import ChaseSingleAgentEnv
 
     class Outward:                      # always beyond the rim: projected every step
         def predict(self, observation, deterministic=False):

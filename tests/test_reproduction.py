@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 
 from chasebook import ChaseConfig, evaluate, load_agents
-from chasebook.experiments import baselines, q_snapshots
-from chasebook.situations import SITUATIONS
+from chasebook.study.experiments import baselines, q_snapshots
+from chasebook.task.situations import SITUATIONS
 
 pytestmark = pytest.mark.slow  # evaluates the committed agents
 
@@ -105,7 +105,7 @@ def test_fig7_direction_for_the_majority_of_trials(fig7_errors, name):
 def test_fig7_rates_against_chance_as_the_book_states(fig7_errors):
     """Chapter 8's Fig. 7 verdict: the 95 % Wilson interval of the rate lies above the 25 %
     chance rate in B-2 and B-3, and not in B-1 ('partly reproduced')."""
-    from chasebook.study import FIG7_CHANCE, fig7_counts
+    from chasebook.study.annealing import FIG7_CHANCE, fig7_counts
 
     counts = fig7_counts({k: np.array(v) for k, v in fig7_errors.items()})
     assert FIG7_CHANCE == 0.25

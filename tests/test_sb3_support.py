@@ -1,5 +1,5 @@
 """Stable-Baselines3 on the chase (optional extra ``chasebook[drl]``): the vector environments of
-``chasebook.sb3_support`` seed as SB3 expects, keep truncation apart from termination and keep
+``chasebook.envs.sb3_support`` seed as SB3 expects, keep truncation apart from termination and keep
 the last step's infos; a tiny PPO run on each route.  Everything but the first test skips
 where SB3 is not installed (``make test`` does not install the extra)."""
 
@@ -16,8 +16,9 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from chasebook.chase import AGENTS, ChaseEnv  # noqa: E402
-from chasebook.config import ChaseConfig  # noqa: E402
+from chasebook.base.config import ChaseConfig  # noqa: E402
+from chasebook.task.chase import AGENTS  # noqa: E402
+from chasebook.task.env import ChaseEnv  # noqa: E402
 
 SHORT = ChaseConfig(max_steps=40)
 # a small torus inside the capture zone, 5 steps an episode: captures and cut-offs both common
@@ -28,7 +29,7 @@ CAPTURING = ChaseConfig(world_size=3.0, capture_radius=2.2, case1_symmetric=True
 def test_the_module_imports_without_sb3_and_names_the_extra():
     code = ("import sys\n"
             "sys.modules['stable_baselines3'] = None\n"      # as if it were not installed
-            "import chasebook.sb3_support as m\n"
+            "import chasebook.envs.sb3_support as m\n"
             "assert not m.sb3_available()\n"
             "for make in (m.shared_policy_vec_env, m.single_agent_vec_env,\n"
             "             lambda: m.ChaseVecEnv(None)):\n"
@@ -52,11 +53,11 @@ except ImportError:
 else:
     HAVE_SB3 = True
 
-    from chasebook.gym_env import ChaseSingleAgentEnv
-    from chasebook.sb3_support import RESET_INFO, shared_policy_vec_env, single_agent_vec_env
+    from chasebook.envs.gym_env import ChaseSingleAgentEnv
+    from chasebook.envs.sb3_support import RESET_INFO, shared_policy_vec_env, single_agent_vec_env
 
-from chasebook.baselines import heuristic_policy  # noqa: E402
-from chasebook.render import record_episode  # noqa: E402
+from chasebook.envs.render import record_episode  # noqa: E402
+from chasebook.task.baselines import heuristic_policy  # noqa: E402
 
 needs_sb3 = pytest.mark.skipif(not HAVE_SB3, reason="needs the drl extra: "
                                "pip install chasebook[drl]")

@@ -1,7 +1,7 @@
-"""chasebook.stats: known answers (t and normal quantiles from the tables, Clopper-Pearson's
+"""chasebook.study.stats: known answers (t and normal quantiles from the tables, Clopper-Pearson's
 defining tail sums, Holm on the textbook example, sign flips counted by hand), the intervals
 against straightforward re-implementations, coverage on normal data, and the stability
-measures against the relapse rule of chasebook.experiments."""
+measures against the relapse rule of chasebook.study.experiments."""
 
 from __future__ import annotations
 
@@ -14,10 +14,10 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from chasebook import stats as S
-from chasebook import study
-from chasebook.experiments import relapse_count
-from chasebook.sweep import bootstrap_ci
+from chasebook.study import annealing as study
+from chasebook.study import stats as S
+from chasebook.study.experiments import relapse_count
+from chasebook.study.sweep import bootstrap_ci
 
 
 # ------------------------------------------------------------------------ special functions
@@ -120,7 +120,7 @@ def test_percentile_is_the_sweeps_bootstrap():
 
 
 def _reference(x, method, level, n_boot, seed):
-    """The textbook formulas, resample by resample (same draws as chasebook.stats)."""
+    """The textbook formulas, resample by resample (same draws as chasebook.study.stats)."""
     rng = np.random.default_rng(seed)
     idx = rng.integers(0, x.size, size=(n_boot, x.size))
     m, n, alpha = x.mean(), x.size, 1 - level

@@ -1,4 +1,4 @@
-"""chasebook.study: the helpers of the annealing study, on small hand-made tables."""
+"""chasebook.study.annealing: the helpers of the annealing study, on small hand-made tables."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from chasebook import ChaseConfig, train_batch
-from chasebook import study
+from chasebook.study import annealing as study
 
 
 # ------------------------------------------------------------------------------ binomial

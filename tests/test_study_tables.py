@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from chasebook import ChaseConfig
-from chasebook import study
-from chasebook.sweep import Grid, run_sweep
+from chasebook.study import annealing as study
+from chasebook.study.sweep import Grid, run_sweep
 
 HEADLINE = ChaseConfig.headline()
 HEADLINE_GAMMA = HEADLINE.gamma if HEADLINE.anneal else 1.0
@@ -99,7 +99,7 @@ def test_tables_have_ten_trials_per_cell_and_every_cell(map_table, rho_table):
 
 def test_curves_agree_with_the_tables(map_table):
     """The committed curves give back each trial's final and best window and relapses."""
-    from chasebook.experiments import relapse_count
+    from chasebook.study.experiments import relapse_count
 
     curves = study.load_curves_table("annealing_map")
     for _, row in map_table.iterrows():
@@ -164,8 +164,10 @@ def test_verdicts_as_the_book_and_readme_state(pooled, rho_table, effects):
     """Chapter 8's verdicts (and the README's summary of them): the headline on the held-out
     seeds, the comparisons on twenty trials, cooperation and Fig. 7 against the baselines a
     capture and a random direction do not rule out."""
-    from chasebook import cooperation, fig7 as fig7_check, load_agents
-    from chasebook.experiments import baselines
+    from chasebook import load_agents
+    from chasebook.study import cooperation
+    from chasebook.study import fig7 as fig7_check
+    from chasebook.study.experiments import baselines
 
     rand, heur = baselines(HEADLINE, 200, 2002)
     agents_b = [load_agents(p)[0][1] for p in study.committed_agent_paths("headline")]

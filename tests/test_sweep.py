@@ -10,9 +10,9 @@ import pytest
 pd = pytest.importorskip("pandas", reason="the sweep layer needs pandas (chasebook[sweep])")
 
 from chasebook import ChaseConfig, evaluate, load_agents, load_result, train  # noqa: E402
-from chasebook.sweep import (MEASURES, Grid, SweepStore, bootstrap_ci, config_hash,  # noqa: E402
-                             load_curves, load_sweep, parse_axis, parse_seeds, reference_grid,
-                             run_sweep, summarize, trial_measures)
+from chasebook.study.sweep import (MEASURES, Grid, SweepStore, bootstrap_ci,  # noqa: E402
+                                   config_hash, load_curves, load_sweep, parse_axis, parse_seeds,
+                                   reference_grid, run_sweep, summarize, trial_measures)
 
 TINY = ChaseConfig.headline(n_episodes=20, max_steps=40)
 EVAL = dict(eval_episodes=10)
@@ -508,11 +508,10 @@ def _sweep_argv(out, *extra, seeds="0-5"):
 
 def _start_and_wait(argv, log, at_least):
     import os
+    import signal
     import subprocess
     import sys
     import time
-
-    import signal
 
     # SIGINT as a program in a terminal's foreground gets it: a shell's background job (a CI
     # runner's, say) ignores SIGINT, its children inherit that, and Ctrl-C would do nothing

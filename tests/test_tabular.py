@@ -1,4 +1,4 @@
-"""Tests of chasebook.tabular: eq. (1) by hand, the grid rules on hand-built positions,
+"""Tests of chasebook.learner.tabular: eq. (1) by hand, the grid rules on hand-built positions,
 determinism, learning on a small budget, the table-size count, and input validation."""
 
 from __future__ import annotations
@@ -11,19 +11,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from chasebook.tabular import (
-    ACTIONS,
-    MOVES,
-    GridPursuit,
-    TabularConfig,
-    TabularQ,
-    continuous_table_size,
-    evaluate_policy,
-    greedy_episode,
-    q_update,
-    state_index,
-    train_tabular,
-)
+from chasebook.learner.tabular import (ACTIONS, MOVES, GridPursuit, TabularConfig, TabularQ,
+                                       continuous_table_size, evaluate_policy, greedy_episode,
+                                       q_update, state_index, train_tabular)
 
 STAY, N, S, E, W = range(5)
 

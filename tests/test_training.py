@@ -1,5 +1,6 @@
 """Tests of the training loop (§2.4, §3.4 of Tamakoshi & Ishii (2002)): the one-trial path
-:func:`chasebook.training.train` and the batched engine :func:`chasebook.engine.train_batch`."""
+:func:`chasebook.learning.training.train` and the batched engine
+:func:`chasebook.learning.engine.train_batch`."""
 
 from __future__ import annotations
 
@@ -8,11 +9,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from chasebook.config import ChaseConfig
-from chasebook.engine import train_batch, train_many
-from chasebook.qlearning import init_q_networks
-from chasebook.training import (TrainResult, snapshot_schedule, train, trial_generators,
-                                windowed_mean)
+from chasebook.base.config import ChaseConfig
+from chasebook.learner.qlearning import init_q_networks
+from chasebook.learning.engine import train_batch, train_many
+from chasebook.learning.training import (TrainResult, snapshot_schedule, train, trial_generators,
+                                         windowed_mean)
 
 TINY = ChaseConfig(max_steps=30, n_units=10, snapshot_every=1)
 # a 2.5 x 2.5 world: captures happen within a few episodes, so episodes end at different steps

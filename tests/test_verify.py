@@ -16,8 +16,9 @@ import numpy as np
 import pytest
 
 from chasebook import ChaseConfig, load_agents, save_agents
-from chasebook import study, verify
 from chasebook.cli import build_parser, main
+from chasebook.study import annealing as study
+from chasebook.study import verify
 
 HEADLINE = ChaseConfig.headline()
 HEADLINE_GAMMA = HEADLINE.gamma if HEADLINE.anneal else 1.0
@@ -77,7 +78,7 @@ def test_all_tables_names_every_committed_artefact():
 # ------------------------------------------------------------------------- regenerating
 @pytest.mark.slow
 def test_the_cheapest_headline_trial_regenerates_equal(capsys):
-    from chasebook.provenance import machine_record
+    from chasebook.base.provenance import machine_record
 
     code = main(["verify", "--table", HEADLINE_CELL, "--workers", "1"])
     out = capsys.readouterr().out
@@ -133,7 +134,7 @@ def test_npz_comparison_names_the_first_differing_element(tmp_path):
 def test_provenance_of_the_committed_data_is_shown(tmp_path):
     """The header lists the machine of each sampled artefact's provenance file, and says
     when a record describes another version of the file."""
-    from chasebook.provenance import write_provenance
+    from chasebook.base.provenance import write_provenance
 
     data = _copy_map(tmp_path)
     write_provenance(data / "annealing_map.csv", study.TABLES["annealing_map"])

@@ -10,10 +10,10 @@ import sys
 import numpy as np
 import pytest
 
-from chasebook.config import ChaseConfig
-from chasebook.engine import train_batch
-from chasebook.experiments import q_snapshots
-from chasebook.situations import A_OFFSET, SITUATIONS
+from chasebook.base.config import ChaseConfig
+from chasebook.learning.engine import train_batch
+from chasebook.study.experiments import q_snapshots
+from chasebook.task.situations import A_OFFSET, SITUATIONS
 from chasebook.widgets import (MAX_STATIC_FRAMES, circle_situations, explorer_frame,
                                position_snapshot, q_explorer, static_explorer)
 
@@ -220,7 +220,7 @@ def _has(module: str) -> bool:
 
 def test_core_and_widgets_module_do_not_import_ipywidgets():
     """ipywidgets is imported only when a live explorer is built."""
-    code = ("import sys, chasebook, chasebook.experiments, chasebook.widgets; "
+    code = ("import sys, chasebook, chasebook.study.experiments, chasebook.widgets; "
             "print('ipywidgets' in sys.modules, 'matplotlib' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.split()

@@ -28,11 +28,11 @@ That is slow (numba's compilation alone takes minutes under emulation), so it ru
 of its own (``QEMU_CASE``; ``make test-qemu``).
 
 Every trial is a headline configuration with a few fields changed (``CELLS``): the constant step
-of the annealing map (eta = 0.1, gamma = 1, as ``chasebook.study`` encodes it), the paper's
-annealing (eta_0 = 0.1, gamma = 0.996) and a large annealed step (eta_0 = 0.5, gamma = 0.996),
-trained for ``--episodes`` episodes and then evaluated greedily on ``--eval-episodes`` episodes
-(seed 2002).  The training is chaotic: one last-bit difference in one Q value flips a greedy
-choice and the trial goes elsewhere, so a hundred episodes are enough to expose a CPU
+of the annealing map (eta = 0.1, gamma = 1, as ``chasebook.study.annealing`` encodes it), the
+paper's annealing (eta_0 = 0.1, gamma = 0.996) and a large annealed step (eta_0 = 0.5, gamma =
+0.996), trained for ``--episodes`` episodes and then evaluated greedily on ``--eval-episodes``
+episodes (seed 2002).  The training is chaotic: one last-bit difference in one Q value flips a
+greedy choice and the trial goes elsewhere, so a hundred episodes are enough to expose a CPU
 dependence anywhere in the search, the update, the world step or the schedule.
 
 Usage::
@@ -189,7 +189,8 @@ def machine_info() -> dict:
     import llvmlite.binding as llb
     import numba
     import numpy as np
-    from numba.core import codegen, config as numba_config
+    from numba.core import codegen
+    from numba.core import config as numba_config
 
     features, dispatch, baseline = _numpy_cpu()
     try:

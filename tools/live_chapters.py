@@ -19,11 +19,11 @@ sources stay as they are (the book needs them); this module converts them:
   (boxes as block quotes), so that any notebook viewer renders it.
 
 In both, exercises and solutions get their titles (``Exercise 2.1``, ``Solution to Exercise
-2.1``, numbered as in the book; MyST admonitions in the live form), listings become code blocks holding the included
-code (read by Sphinx's own ``literalinclude`` reader), citations become author-year text with
-a reference list at the end of the chapter, and cross-references become their text (links
-for whole chapters).  Everything else (maths, tables, admonitions, dropdowns) is MyST that
-jupyterlab-myst renders itself.
+2.1``, numbered as in the book; MyST admonitions in the live form), listings become code blocks
+holding the included code (read by Sphinx's own ``literalinclude`` reader), citations become
+author-year text with a reference list at the end of the chapter, and cross-references become their
+text (links for whole chapters).  Everything else (maths, tables, admonitions, dropdowns) is MyST
+that jupyterlab-myst renders itself.
 
 A live copy that is newer than its chapter is kept (it may hold a reader's edits); delete it
 to get a fresh one.
@@ -32,7 +32,6 @@ to get a fresh one.
 from __future__ import annotations
 
 import argparse
-
 import copy
 import re
 import sys

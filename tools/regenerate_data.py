@@ -1,13 +1,14 @@
 """Regenerate every committed artefact under ``chasebook/data/`` by its documented command
 (``make data``).
 
-Each committed table is written by one ``chasebook sweep`` command (``chasebook.study.TABLES``),
-the map's learning curves by ``python -m chasebook.study curves STORE OUT`` from that sweep's
-store (``study.CURVES``), and the headline agents by one ``chasebook train`` command
+Each committed table is written by one ``chasebook sweep`` command
+(``chasebook.study.annealing.TABLES``),
+the map's learning curves by ``python -m chasebook.study.annealing curves STORE OUT`` from that
+sweep's store (``study.CURVES``), and the headline agents by one ``chasebook train`` command
 (``study.AGENTS``).  This script runs each of them (the sweeps and the training with
 ``--workers N``, every core by default), copies what they leave into the data folder (a
 sweep's ``<store>/trials.csv`` becomes ``data/<name>.csv``) and writes a provenance file beside
-each artefact (``data/<name>.provenance.json``, :func:`chasebook.provenance.write_provenance`:
+each artefact (``data/<name>.provenance.json``, :func:`chasebook.base.provenance.write_provenance`:
 the command, the files' SHA-256, the machine and the versions).
 
 It is resumable: the sweep stores stay in ``_build/sweeps/`` (as the commands name them) and a
@@ -39,17 +40,18 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from chasebook import study  # noqa: E402
-from chasebook.provenance import write_provenance  # noqa: E402
+from chasebook.base.provenance import write_provenance  # noqa: E402
+from chasebook.study import annealing as study  # noqa: E402
 
 SOURCES_SUFFIX = ".sources.json"
 """beside a store ``_build/sweeps/X``: ``X.sources.json``, the SHA-256 of each trial source file
 when the store was started"""
 
-NOT_IN_TRIALS = ("plotting/", "widgets.py", "render.py", "gym_env.py", "pettingzoo_env.py",
-                 "bench.py", "verify.py", "provenance.py", "study.py", "booksupport.py",
-                 "diagnostics.py", "cache.py", "grid_pursuit.py", "tabular.py",
-                 "env_options.py", "policies.py", "sb3_support.py", "stats.py")
+NOT_IN_TRIALS = ("plotting/", "widgets.py", "envs/render.py", "envs/gym_env.py",
+                 "envs/pettingzoo_env.py", "bench.py", "study/verify.py", "base/provenance.py",
+                 "study/annealing.py", "booksupport.py", "study/diagnostics.py", "study/cache.py",
+                 "task/grid_pursuit.py", "learner/tabular.py", "envs/options.py",
+                 "envs/policies.py", "envs/sb3_support.py", "study/stats.py")
 """package files no trial of a sweep or of ``chasebook train`` runs (figures, environments for
 other libraries, the studies over finished tables, this machinery): a change to them leaves a
 store resumable.  Every other ``.py`` file of the package counts as a trial source."""
@@ -162,7 +164,7 @@ class Job:
                    (f"copy {_shown([str(self.store / 'trials.csv')])} -> "
                     f"{_shown([str(data / (self.name + '.csv'))])}", None)]
             if self.curves:
-                out.append(("curves", py + ["chasebook.study", "curves", str(self.store),
+                out.append(("curves", py + ["chasebook.study.annealing", "curves", str(self.store),
                                             str(data / f"{self.curves}.csv")]))
             return out
         seeds = self._seeds()

@@ -38,9 +38,9 @@ import numpy as np
 
 from chasebook import (ChaseConfig, ChaseEnv, QAgent, evaluate, load_agents, load_result,
                        save_agents, save_result, train, train_batch, train_many)
+from chasebook.base.config import FIELD_RULES
 from chasebook.cli import main as cli_main
-from chasebook.config import FIELD_RULES
-from chasebook.io import _write_document
+from chasebook.learning.io import _write_document
 
 TINY = ChaseConfig(max_steps=12, n_units=6, snapshot_every=1)
 FIELDS = [f.name for f in dataclasses.fields(ChaseConfig)]
@@ -274,7 +274,7 @@ def env_table() -> Tally:
                  ("config",), tally)
 
     try:
-        from chasebook.pettingzoo_env import ChaseParallelEnv
+        from chasebook.envs.pettingzoo_env import ChaseParallelEnv
     except ImportError:                             # the optional pettingzoo extra
         ChaseParallelEnv = None
     if ChaseParallelEnv is not None:

@@ -3,11 +3,13 @@
 Every figure fits the book's text column at 100 dpi (at most :data:`COLUMN_WIDTH` inches wide)
 and no text in it is smaller than :data:`MIN_FONT_SIZE` points.
 
-Every function takes plain data (arrays, dataclasses from :mod:`chasebook.experiments`) or
+Every function takes plain data (arrays, dataclasses from :mod:`chasebook.study.experiments`) or
 package objects and returns a :class:`matplotlib.figure.Figure` (or an animation); none of them
 computes a result.  matplotlib is imported here, never by the numerical core.
 """
 
+from chasebook.plotting import (_chase, _learning, _ngnet, _qfunction, _search,  # noqa: E402
+                                _study, _sweep, _tabular)
 from chasebook.plotting._chase import *  # noqa: F401,F403
 from chasebook.plotting._learning import *  # noqa: F401,F403
 from chasebook.plotting._ngnet import *  # noqa: F401,F403
@@ -16,9 +18,6 @@ from chasebook.plotting._search import *  # noqa: F401,F403
 from chasebook.plotting._study import *  # noqa: F401,F403
 from chasebook.plotting._sweep import *  # noqa: F401,F403
 from chasebook.plotting._tabular import *  # noqa: F401,F403
-
-from chasebook.plotting import (_chase, _learning, _ngnet, _qfunction,  # noqa: E402
-                                _search, _study, _sweep, _tabular)
 
 __all__ = [name for module in (_chase, _learning, _ngnet, _qfunction, _search, _study, _sweep,
                                _tabular)

@@ -1,7 +1,6 @@
 """The chase task of §3.1-3.2 drawn: Fig. 1 (the problem on the torus), trajectories on the
-torus, episodes animated, Fig. 2's
-capture zone and case-1 region, the reward cases, the minimal image, the prey's rule, the
-noisy moves and the baselines' steps to capture.
+torus, episodes animated, Fig. 2's capture zone and case-1 region, the reward cases, the minimal
+image, the prey's rule, the noisy moves and the baselines' steps to capture.
 
 Trajectories live on a torus: a move that leaves the square ``[0, L)^2`` through one edge
 re-enters through the opposite one.  :func:`wrap_segments` cuts a track where it crosses an
@@ -26,11 +25,12 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Arc, Circle, FancyArrowPatch, Patch, Rectangle
 
-from chasebook.chase import (CASE_1, CASE_NAMES, CHASER_A, CHASER_B, PREY, minimal_image,
-                             reward_case)
-from chasebook.config import ChaseConfig
-from chasebook.plotting._common import COLUMN_WIDTH, FRAME_WIDTH, legible
+from chasebook.base.config import ChaseConfig
+from chasebook.plotting._common import COLUMN_WIDTH, FRAME_WIDTH
 from chasebook.plotting._common import fig_ax as _fig_ax
+from chasebook.plotting._common import legible
+from chasebook.task.chase import (CASE_1, CASE_NAMES, CHASER_A, CHASER_B, PREY, minimal_image,
+                                  reward_case)
 
 __all__ = [
     "FIG1_POSITIONS",
@@ -96,7 +96,7 @@ def plot_chase_problem(positions=None, config: ChaseConfig | None = None, *,
         Uses ``world_size``, ``capture_radius`` and ``max_move``; ``ChaseConfig()`` if omitted.
     show_observation : bool
         Draw chaser A's observation ``s = {s^p, s^c}``: the minimal-image vectors from A to the
-        prey and from A to B (computed by :func:`chasebook.chase.minimal_image`).
+        prey and from A to B (computed by :func:`chasebook.task.chase.minimal_image`).
 
     Returns
     -------
@@ -536,7 +536,8 @@ def plot_reward_regions(xs, ys, cases, positions, config, ax=None, *,
     xs, ys : arrays (nx,), (ny,)
         Grid of B's positions.
     cases : int array (ny, nx)
-        ``reward_case`` with B at ``(xs[j], ys[i])`` (codes of :data:`chasebook.chase.CASE_NAMES`).
+        ``reward_case`` with B at ``(xs[j], ys[i])`` (codes of
+        :data:`chasebook.task.chase.CASE_NAMES`).
     positions : array_like (3, 2)
         Rows ``[prey, A, B]``; the prey and A are drawn, B's row is ignored.
     config : ChaseConfig
@@ -744,7 +745,7 @@ def plot_move_noise(position, actions, endpoints, config, *, ax=None,
     actions : array_like (n, 2)
         The chosen moves.
     endpoints : array_like (n, k, 2)
-        ``k`` noisy outcomes of each move (e.g. :func:`chasebook.chase.apply_move`).
+        ``k`` noisy outcomes of each move (e.g. :func:`chasebook.task.chase.apply_move`).
     config : ChaseConfig
         Uses ``max_move`` and ``world_size``.
     """

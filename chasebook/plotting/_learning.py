@@ -9,11 +9,12 @@ from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from chasebook.chase import CHASER_A, CHASER_B, PREY, minimal_image
 from chasebook.plotting._chase import (AGENT_STYLE, _capture_arcs, _infer_captured,
                                        plot_trajectories)
-from chasebook.plotting._common import COLUMN_WIDTH, legible, panel_grid
+from chasebook.plotting._common import COLUMN_WIDTH
 from chasebook.plotting._common import fig_ax as _fig_ax
+from chasebook.plotting._common import legible, panel_grid
+from chasebook.task.chase import CHASER_A, CHASER_B, PREY, minimal_image
 
 __all__ = ["plot_learning_curves", "plot_single_trials", "plot_evaluation",
            "plot_diagnostics", "plot_trajectory_examples"]
@@ -29,7 +30,7 @@ def plot_learning_curves(ablation, *, band: str = "minmax", baselines=None,
 
     Parameters
     ----------
-    ablation : chasebook.experiments.AblationResult
+    ablation : chasebook.study.experiments.AblationResult
     band : {"minmax", "std", None}
         Shaded spread across trials.
     baselines : TrialEvaluation or dict, optional
@@ -101,7 +102,7 @@ def plot_evaluation(evaluations: dict, *, title: str | None = None, ax=None) -> 
 @legible
 def plot_diagnostics(named: dict) -> Figure:
     """Why a configuration learns, or not: for each labelled list of
-    :class:`chasebook.diagnostics.Diagnostics` (one per trial), the median angle between the
+    :class:`chasebook.study.diagnostics.Diagnostics` (one per trial), the median angle between the
     chasers' greedy moves and the direction to the prey at each snapshot (90 degrees is a
     direction-blind policy), and the effective step eta_t * rho of the NGnet output."""
     fig = Figure(figsize=(COLUMN_WIDTH, 3.2), layout="constrained")

@@ -1,6 +1,6 @@
 """Figures of the chapter *The normalized Gaussian network*.
 
-Every function takes data (arrays) or an :class:`chasebook.ngnet.NGnet` and returns a
+Every function takes data (arrays) or an :class:`chasebook.model.ngnet.NGnet` and returns a
 :class:`matplotlib.figure.Figure`.  None of them computes a result: the most they do is evaluate
 a given network on a grid of inputs.
 
@@ -19,7 +19,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
-from chasebook.ngnet import NGnet
+from chasebook.model.ngnet import NGnet
 from chasebook.plotting._common import COLUMN_WIDTH, legible
 
 __all__ = [

@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
-from chasebook.plotting._common import FRAME_WIDTH, legible, panel_grid
 
-from chasebook.situations import A_OFFSET, PAPER_DIRECTIONS, SITUATIONS
+from chasebook.plotting._common import FRAME_WIDTH, legible, panel_grid
+from chasebook.task.situations import A_OFFSET, PAPER_DIRECTIONS, SITUATIONS
 
 __all__ = ["plot_situations", "plot_q_snapshots", "draw_q_snapshot", "compass_name",
            "explorer_half_width", "draw_explorer_world", "plot_explorer_frame",

@@ -3,7 +3,8 @@ the regret of the search against brute force and random search, and the gaps a f
 mesh leaves.
 
 The functions take a vectorised function ``f(actions (K, 2)) -> (K,)`` (e.g. a bound
-``QAgent.q_values``), a :class:`chasebook.Mesh` and the :class:`chasebook.argmax.SearchResult`
+``QAgent.q_values``), a :class:`chasebook.Mesh` and the
+:class:`chasebook.learner.argmax.SearchResult`
 that :func:`chasebook.mesh_search` returned; ``f`` is evaluated only to colour the background.
 """
 
@@ -18,8 +19,9 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle
 from matplotlib.patheffects import withStroke
 
-from chasebook.plotting._common import COLUMN_WIDTH, legible, panel_grid
+from chasebook.plotting._common import COLUMN_WIDTH
 from chasebook.plotting._common import fig_ax as _fig_ax
+from chasebook.plotting._common import legible, panel_grid
 
 __all__ = ["plot_q_disc", "plot_mesh_search", "plot_regret_curves", "plot_mesh_coverage"]
 
@@ -92,7 +94,7 @@ def plot_mesh_search(f, mesh, result, *, resolution: int = 121, window: float = 
     f : callable
         The function the search maximised, ``f(actions (K, 2)) -> (K,)``.
     mesh : chasebook.Mesh
-    result : chasebook.argmax.SearchResult
+    result : chasebook.learner.argmax.SearchResult
         From ``mesh_search(f, mesh)``; its ``path`` has ``len(mesh.radii) + 1`` centres.
     resolution : int
         Heat-map pixels per side of each panel.

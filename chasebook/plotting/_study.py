@@ -1,5 +1,5 @@
 """The annealing map: heat maps over eta_0 x schedule, relapses at three thresholds, and the
-learning curves of chosen cells (data from :mod:`chasebook.study`)."""
+learning curves of chosen cells (data from :mod:`chasebook.study.annealing`)."""
 
 from __future__ import annotations
 
@@ -49,7 +49,7 @@ def plot_annealing_map(summary, *, title: str | None = None) -> Figure:
     """The map: mean evaluated steps per cell with its 95 % interval written in
     (:func:`plot_sweep_heatmap`), and the number of collapsed trials per cell.
 
-    ``summary`` is :func:`chasebook.study.map_summary` (columns ``eta``, ``schedule``,
+    ``summary`` is :func:`chasebook.study.annealing.map_summary` (columns ``eta``, ``schedule``,
     ``gamma``, ``mean``, ``ci_low``, ``ci_high``, ``collapses``, ``n``).
     """
     rows = len(set(summary["eta"]))
@@ -143,7 +143,7 @@ def plot_cell_trials(table, summary, *, cap: float = 200, title: str | None = No
     ``bimodal`` of ``summary``) are shaded, since their mean describes no trial.
 
     ``table`` is the per-trial map table (``eta``, ``gamma``, ``seed``, ``eval_mean_steps``,
-    ``collapsed``), ``summary`` its :func:`chasebook.study.map_summary`.
+    ``collapsed``), ``summary`` its :func:`chasebook.study.annealing.map_summary`.
     """
     schedules = sorted(set(summary["schedule"]))
     etas = sorted(set(summary["eta"]))
@@ -186,7 +186,7 @@ _STABILITY = {"more stable": 0, "no clear difference": 1, "mixed": 1, "less stab
 
 @legible
 def plot_verdict_map(effects, *, title: str | None = None) -> Figure:
-    """The verdicts of :func:`chasebook.study.annealing_effects` as two maps over eta_0 x
+    """The verdicts of :func:`chasebook.study.annealing.annealing_effects` as two maps over eta_0 x
     schedule: the evaluated steps (better / no clear difference / worse with annealing, the
     paired difference written in) and the stability (more stable / no clear difference /
     less stable / not comparable), each after the adjustment for the family."""
@@ -232,9 +232,9 @@ def plot_verdict_map(effects, *, title: str | None = None) -> Figure:
 
 @legible
 def plot_forest(summary, *, title: str | None = None) -> Figure:
-    """The open-choice flips of :func:`chasebook.study.sensitivity_summary` as a forest plot:
-    per flip, the paired change of the evaluated steps with its 95 % interval, filled where the
-    change matters after the adjustment for the family, open where it does not; the axis is
+    """The open-choice flips of :func:`chasebook.study.annealing.sensitivity_summary` as a forest
+    plot: per flip, the paired change of the evaluated steps with its 95 % interval, filled where
+    the change matters after the adjustment for the family, open where it does not; the axis is
     linear within ±10 steps and logarithmic beyond, so one large change does not hide the rest.
     """
     rows = summary.sort_values("diff", key=np.abs).reset_index(drop=True)

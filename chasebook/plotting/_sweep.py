@@ -1,7 +1,7 @@
 """Sweeps: a heat map of a measure over a two-axis grid.
 
-It takes the plain data of :mod:`chasebook.sweep` (a :func:`~chasebook.sweep.summarize` table)
-and computes nothing itself.
+It takes the plain data of :mod:`chasebook.study.sweep` (a :func:`~chasebook.study.sweep.summarize`
+table) and computes nothing itself.
 """
 
 from __future__ import annotations
@@ -9,8 +9,9 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from chasebook.plotting._common import COLUMN_WIDTH, legible
+from chasebook.plotting._common import COLUMN_WIDTH
 from chasebook.plotting._common import fig_ax as _fig_ax
+from chasebook.plotting._common import legible
 
 __all__ = ["plot_sweep_heatmap"]
 
@@ -39,7 +40,7 @@ def plot_sweep_heatmap(summary, x: str, y, *, annotate: str = "ci", value: str =
     Parameters
     ----------
     summary : pandas.DataFrame
-        A per-cell summary from :func:`chasebook.sweep.summarize`.
+        A per-cell summary from :func:`chasebook.study.sweep.summarize`.
     x : str
         The axis column along the horizontal axis.
     y : str or list of str

@@ -1,5 +1,5 @@
 """Figures of the chapter *Q-learning: from a table to a function*: the discrete pursuit grid of
-:mod:`chasebook.tabular`."""
+:mod:`chasebook.learner.tabular`."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ GRID_COLOURS: dict[str, str] = {"A": "tab:blue", "B": "tab:orange", "prey": "bla
 
 def draw_grid(ax, positions, size: int, title: str | None = None) -> None:
     """Draw hunter A, hunter B and the prey (``positions``: rows A, B, prey, cells ``(x, y)``)
-    on the ``size x size`` torus of :class:`chasebook.tabular.GridPursuit`, on ``ax``."""
+    on the ``size x size`` torus of :class:`chasebook.learner.tabular.GridPursuit`, on ``ax``."""
     ax.set_xlim(0, size)
     ax.set_ylim(0, size)
     ax.set_xticks(range(size + 1))

@@ -98,7 +98,6 @@ def _executed_notebook(app: Sphinx, pagename: str) -> str | None:
     """
     import nbformat
     from myst_nb.core.read import create_nb_reader
-
     from myst_nb.sphinx_ import NbMetadataCollector
 
     nb_config = app.env.mystnb_config

@@ -145,31 +145,7 @@ def sweep_benchmark(quick: bool, full: bool, store: str | None) -> int:
     print(f"chasebook sweep benchmark -- {platform.machine()}, {cores} cores, numpy "
           f"{np.__version__}; load average before: {_load_average()}")
     if full:
-        grid, seeds = reference_grid(), list(range(10))
-        print(f"reference grid: {len(grid)} cells x {len(seeds)} seeds = "
-              f"{len(grid) * len(seeds)} trials, {grid.base.n_episodes} episodes, "
-              f"{cores} workers")
-        with tempfile.TemporaryDirectory() as tmp:
-            path = store or os.path.join(tmp, "reference")
-            cpu0 = _cpu_seconds()
-            start = time.perf_counter()
-            table = run_sweep(grid, seeds, store=path, workers=cores, progress=True)
-            wall = time.perf_counter() - start
-            cpu = _cpu_seconds() - cpu0
-            steps = _training_steps(path, table)
-        a = table.attrs
-        n = max(a["computed"], 1)
-        print(f"\n{a['computed']} trials run ({a['reused']} from the store) in {wall:.1f} s "
-              f"= {wall / 60:.2f} min: {a['computed'] / wall * 60:.1f} trials/min, "
-              f"{steps / wall:.0f} training trial-steps/s ({steps} steps of all "
-              f"{len(table)} trials); load average after: {_load_average()}")
-        print(f"CPU time of this process and its workers: {cpu:.0f} s ({cpu / n:.2f} s per "
-              f"trial); on {cores} otherwise idle cores the {len(grid) * len(seeds)} trials "
-              f"would take about {cpu / n * len(grid) * len(seeds) / cores / 60:.1f} min")
-        summary = summarize(table)
-        print(summary[["cell_name", "n", "mean", "ci_low", "ci_high", "collapse_rate"]]
-              .to_string(index=False, float_format=lambda x: f"{x:.2f}"))
-        return 0
+        return _full_sweep_benchmark(cores, store)
 
     if quick:
         base = ChaseConfig.headline(n_episodes=20, max_steps=60)
@@ -215,7 +191,42 @@ def sweep_benchmark(quick: bool, full: bool, store: str | None) -> int:
           "compiled kernels, pickling results).  On a machine shared with other jobs the "
           "wall times vary from run to run; the CPU times much less.")
 
-    # memory: the parent's traced peak does not grow with the number of trials
+    _sweep_memory()
+    print(f"\nload average after: {_load_average()}")
+    return 0
+
+
+def _full_sweep_benchmark(cores: int, store: str | None) -> int:
+    """``--sweep --full``: the reference grid on every core, with its summary."""
+    grid, seeds = reference_grid(), list(range(10))
+    print(f"reference grid: {len(grid)} cells x {len(seeds)} seeds = "
+          f"{len(grid) * len(seeds)} trials, {grid.base.n_episodes} episodes, "
+          f"{cores} workers")
+    with tempfile.TemporaryDirectory() as tmp:
+        path = store or os.path.join(tmp, "reference")
+        cpu0 = _cpu_seconds()
+        start = time.perf_counter()
+        table = run_sweep(grid, seeds, store=path, workers=cores, progress=True)
+        wall = time.perf_counter() - start
+        cpu = _cpu_seconds() - cpu0
+        steps = _training_steps(path, table)
+    a = table.attrs
+    n = max(a["computed"], 1)
+    print(f"\n{a['computed']} trials run ({a['reused']} from the store) in {wall:.1f} s "
+          f"= {wall / 60:.2f} min: {a['computed'] / wall * 60:.1f} trials/min, "
+          f"{steps / wall:.0f} training trial-steps/s ({steps} steps of all "
+          f"{len(table)} trials); load average after: {_load_average()}")
+    print(f"CPU time of this process and its workers: {cpu:.0f} s ({cpu / n:.2f} s per "
+          f"trial); on {cores} otherwise idle cores the {len(grid) * len(seeds)} trials "
+          f"would take about {cpu / n * len(grid) * len(seeds) / cores / 60:.1f} min")
+    summary = summarize(table)
+    print(summary[["cell_name", "n", "mean", "ci_low", "ci_high", "collapse_rate"]]
+          .to_string(index=False, float_format=lambda x: f"{x:.2f}"))
+    return 0
+
+
+def _sweep_memory() -> None:
+    """The parent's traced peak memory over sweeps of 8 to 128 tiny trials."""
     tiny = Grid.product(ChaseConfig.headline(n_episodes=10, max_steps=5),
                         eta=[0.1, 0.2, 0.3, 0.4])
     print("\npeak memory traced in the parent process (tiny trials, 2 workers):")
@@ -227,8 +238,6 @@ def sweep_benchmark(quick: bool, full: bool, store: str | None) -> int:
             _, peak = tracemalloc.get_traced_memory()
             tracemalloc.stop()
         print(f"  {len(tiny) * n_seeds:>4} trials: {peak / 2 ** 20:6.2f} MiB")
-    print(f"\nload average after: {_load_average()}")
-    return 0
 
 
 def main(argv=None) -> int:

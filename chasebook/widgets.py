@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from chasebook.base.checks import check_int, check_real
 from chasebook.learning.training import TrainResult
 from chasebook.study.experiments import QSnapshot, q_snapshot
 from chasebook.task.chase import CASE_1, minimal_image, reward_case
@@ -76,8 +77,7 @@ def _check_result(result) -> TrainResult:
 def _check_snapshot(result: TrainResult, snapshot) -> int:
     """The snapshot index, counted from 0; negative values count from the end."""
     count = len(result.snapshot_episodes)
-    if not isinstance(snapshot, (int, np.integer)) or isinstance(snapshot, bool):
-        raise ValueError(f"snapshot must be an integer index, got {snapshot!r}")
+    snapshot = check_int("snapshot", snapshot)
     if not -count <= snapshot < count:
         raise ValueError(f"snapshot must lie in 0 .. {count - 1} (or -{count} .. -1), "
                          f"got {snapshot}")
@@ -103,10 +103,7 @@ def _check_offset(name: str, offset, world_size: float) -> np.ndarray:
 
 
 def _check_resolution(resolution) -> int:
-    if not isinstance(resolution, (int, np.integer)) or isinstance(resolution, bool) \
-            or resolution < 5:
-        raise ValueError(f"resolution must be an integer >= 5, got {resolution!r}")
-    return int(resolution)
+    return check_int("resolution", resolution, 5)
 
 
 def _situation_name(offset_b: np.ndarray, offset_a: np.ndarray) -> str:
@@ -196,10 +193,8 @@ def circle_situations(count: int = 24, radius: float = 0.9, start: float = np.pi
                       ) -> list[tuple[float, float]]:
     """``count`` positions on a circle of ``radius`` around the prey, counter-clockwise from
     angle ``start`` (radians, east = 0; default north, where B-2 lies)."""
-    if not isinstance(count, (int, np.integer)) or count < 1:
-        raise ValueError(f"count must be a positive integer, got {count!r}")
-    if not (np.isfinite(radius) and radius >= 0):
-        raise ValueError(f"radius must be a finite number >= 0, got {radius!r}")
+    count = check_int("count", count, 1)
+    radius = check_real("radius", radius, 0)
     angles = start + 2 * np.pi * np.arange(count) / count
     return [(float(radius * np.cos(t)), float(radius * np.sin(t))) for t in angles]
 
@@ -249,21 +244,7 @@ def q_explorer(result: TrainResult, *, offset_b=SITUATIONS["B-2"], offset_a=A_OF
     half = 0.5 * config.world_size
     episodes = [int(e) for e in result.snapshot_episodes]
 
-    def position_slider(description, value):
-        return widgets.FloatSlider(value=float(value), min=-half, max=half, step=0.05,
-                                   description=description, continuous_update=False,
-                                   readout_format=".2f",
-                                   style={"description_width": "2.5em"},
-                                   layout=widgets.Layout(width="19em"))
-
-    sliders = {
-        "a_x": position_slider("x", a0[0]), "a_y": position_slider("y", a0[1]),
-        "b_x": position_slider("x", b0[0]), "b_y": position_slider("y", b0[1]),
-        "snapshot": widgets.IntSlider(value=k0, min=0, max=len(episodes) - 1, step=1,
-                                      description="snapshot", continuous_update=False,
-                                      style={"description_width": "5em"},
-                                      layout=widgets.Layout(width="26em")),
-    }
+    sliders = _explorer_sliders(widgets, a0, b0, k0, half, len(episodes))
     episode_label = widgets.HTML()
     presets = [widgets.Button(description=f"situation {name}", tooltip=(
         f"A at {A_OFFSET}, B at {position} from the prey (Fig. 6)"),
@@ -314,20 +295,7 @@ def q_explorer(result: TrainResult, *, offset_b=SITUATIONS["B-2"], offset_a=A_OF
     for button, name in zip(presets, SITUATIONS):
         button.on_click(preset(name))
 
-    column = widgets.Layout(margin="0 1.5em 0 0")
-    controls = widgets.HBox([
-        widgets.VBox([widgets.HTML("<b>chaser A</b> (from the prey)"), sliders["a_x"],
-                      sliders["a_y"]], layout=column),
-        widgets.VBox([widgets.HTML("<b>chaser B</b> (from the prey)"), sliders["b_x"],
-                      sliders["b_y"]], layout=column),
-    ])
-    box = widgets.VBox([
-        controls,
-        widgets.HBox([sliders["snapshot"], episode_label]),
-        widgets.HBox(presets),
-        image,
-        status,
-    ])
+    box = _explorer_box(widgets, sliders, episode_label, presets, image, status)
     box.add_class("chasebook-q-explorer")
     box.sliders = sliders
     box.image = image
@@ -336,6 +304,44 @@ def q_explorer(result: TrainResult, *, offset_b=SITUATIONS["B-2"], offset_a=A_OF
     render()
     return box
 
+
+
+def _explorer_sliders(widgets, a0, b0, k0: int, half: float, n_snapshots: int) -> dict:
+    """The explorer's five sliders: A's and B's positions from the prey, and the snapshot."""
+    def position_slider(description, value):
+        return widgets.FloatSlider(value=float(value), min=-half, max=half, step=0.05,
+                                   description=description, continuous_update=False,
+                                   readout_format=".2f",
+                                   style={"description_width": "2.5em"},
+                                   layout=widgets.Layout(width="19em"))
+
+    return {
+        "a_x": position_slider("x", a0[0]), "a_y": position_slider("y", a0[1]),
+        "b_x": position_slider("x", b0[0]), "b_y": position_slider("y", b0[1]),
+        "snapshot": widgets.IntSlider(value=k0, min=0, max=n_snapshots - 1, step=1,
+                                      description="snapshot", continuous_update=False,
+                                      style={"description_width": "5em"},
+                                      layout=widgets.Layout(width="26em")),
+    }
+
+
+def _explorer_box(widgets, sliders, episode_label, presets, image, status):
+    """The explorer's layout: A's and B's sliders side by side, the snapshot, the situation
+    buttons, the frame and the status line."""
+    column = widgets.Layout(margin="0 1.5em 0 0")
+    controls = widgets.HBox([
+        widgets.VBox([widgets.HTML("<b>chaser A</b> (from the prey)"), sliders["a_x"],
+                      sliders["a_y"]], layout=column),
+        widgets.VBox([widgets.HTML("<b>chaser B</b> (from the prey)"), sliders["b_x"],
+                      sliders["b_y"]], layout=column),
+    ])
+    return widgets.VBox([
+        controls,
+        widgets.HBox([sliders["snapshot"], episode_label]),
+        widgets.HBox(presets),
+        image,
+        status,
+    ])
 
 # ------------------------------------------------------------------------ static fallback
 def static_explorer(result: TrainResult, *, mode: str = "circle", snapshot: int = -1,
@@ -383,11 +389,8 @@ def static_explorer(result: TrainResult, *, mode: str = "circle", snapshot: int 
     config = result.config
     if mode not in ("circle", "training"):
         raise ValueError(f"mode must be 'circle' or 'training', got {mode!r}")
-    if (not isinstance(frames, (int, np.integer)) or isinstance(frames, bool)
-            or not 2 <= frames <= MAX_STATIC_FRAMES):
-        raise ValueError(f"frames must be an integer in 2 .. {MAX_STATIC_FRAMES}, got {frames!r}")
-    if not isinstance(dpi, (int, np.integer)) or not 20 <= dpi <= 200:
-        raise ValueError(f"dpi must be an integer in 20 .. 200, got {dpi!r}")
+    frames = check_int("frames", frames, 2, MAX_STATIC_FRAMES)
+    dpi = check_int("dpi", dpi, 20, 200)
     offset_a = _check_offset("offset_a", offset_a, config.world_size)
     resolution = _check_resolution(resolution)
 

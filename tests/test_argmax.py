@@ -55,13 +55,15 @@ def test_default_mesh_is_the_config_mesh():
     assert mesh.inside[mesh.points // 2, mesh.points // 2]
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(points=1), "points"), (dict(points=0), "points"), (dict(points=2.5), "points"),
-    (dict(radii=()), "radii"), (dict(radii=(0.5, -0.1)), "radii"),
-    (dict(radii=(float("nan"),)), "radii"), (dict(max_move=0.0), "max_move"),
+@pytest.mark.parametrize("kwargs, match, error", [
+    (dict(points=1), "points", ValueError), (dict(points=0), "points", ValueError),
+    (dict(points=2.5), "points", TypeError),
+    (dict(radii=()), "radii", ValueError), (dict(radii=(0.5, -0.1)), "radii", ValueError),
+    (dict(radii=(float("nan"),)), "radii", ValueError),
+    (dict(max_move=0.0), "max_move", ValueError),
 ])
-def test_mesh_validation(kwargs, match):
-    with pytest.raises(ValueError, match=match):
+def test_mesh_validation(kwargs, match, error):
+    with pytest.raises(error, match=match):
         Mesh(**kwargs)
 
 

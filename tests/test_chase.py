@@ -571,9 +571,11 @@ def test_reset_options_positions():
                               u[None], CONFIG).positions[0]
     assert np.array_equal(env.state(), expected)
     for bad in (np.zeros((2, 2)), np.zeros(6), [[0, 0], [1, np.nan], [2, 2]],
-                [[0, 0], [1, np.inf], [2, 2]], "abc"):
+                [[0, 0], [1, np.inf], [2, 2]]):
         with pytest.raises(ValueError, match="positions"):
             env.reset(options={"positions": bad})
+    with pytest.raises(TypeError, match="positions"):           # not numbers: a wrong type
+        env.reset(options={"positions": "abc"})
     with pytest.raises(ValueError, match="unknown reset option"):
         env.reset(options={"position": wanted})
 
@@ -653,7 +655,8 @@ def test_bad_actions_raise_and_leave_the_env_unchanged(actions, agent, problem):
     env = ChaseEnv(seed=3)
     env.reset()
     before = env.state()
-    with pytest.raises(ValueError, match=problem) as info:
+    error = TypeError if problem == "numeric" else ValueError      # strings: a wrong type
+    with pytest.raises(error, match=problem) as info:
         env.step(actions)
     assert agent in str(info.value)
     # nothing moved and no random number was used

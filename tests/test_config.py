@@ -51,7 +51,7 @@ def test_search_radii_shrink_geometrically():
 # -------------------------------------------------------------------------------- validation
 INVALID = [
     # (field, value) -- every value must raise ValueError naming the field
-    ("n_units", 0), ("n_units", -3), ("n_units", 2.5), ("n_units", True),
+    ("n_units", 0), ("n_units", -3),
     ("world_size", 0.0), ("world_size", -7.0), ("world_size", float("nan")),
     ("eta", 0.0), ("eta", -0.1), ("eta", 1.0001), ("eta", float("nan")),
     ("gamma", 0.0), ("gamma", 1.5), ("gamma", -0.5),
@@ -61,12 +61,18 @@ INVALID = [
     ("search_levels", 0), ("search_levels", -1),
     ("search_shrink", 0.0), ("search_shrink", 1.0), ("search_shrink", 1.5),
     ("search_shrink", -0.25),
-    ("anneal", 1), ("anneal", "yes"), ("bootstrap_truncated", 0),
-    ("learn_centres", None), ("learn_alphas", 1.0), ("case1_symmetric", "False"),
     ("rho", 0.0), ("alpha_floor", -1.0), ("max_steps", 0), ("snapshot_every", 0),
     ("n_episodes", 0), ("prey_candidates", 0), ("init_sigma", 0.0),
     ("capture_radius", -1.0), ("state_scale", -2.0), ("init_centres", "gaussian"),
     ("reward_neither", float("inf")), ("case1_angle", 0.0),
+]
+
+
+WRONG_TYPE = [
+    # (field, value) -- every value must raise TypeError naming the field
+    ("n_units", 2.5), ("n_units", True),
+    ("anneal", 1), ("anneal", "yes"), ("bootstrap_truncated", 0),
+    ("learn_centres", None), ("learn_alphas", 1.0), ("case1_symmetric", "False"),
 ]
 
 
@@ -76,6 +82,14 @@ def test_invalid_value_raises_naming_the_field(name, value):
         ChaseConfig(**{name: value})
     # replace validates too
     with pytest.raises(ValueError, match=name):
+        ChaseConfig().replace(**{name: value})
+
+
+@pytest.mark.parametrize("name, value", WRONG_TYPE)
+def test_value_of_the_wrong_type_raises_type_error_naming_the_field(name, value):
+    with pytest.raises(TypeError, match=name):
+        ChaseConfig(**{name: value})
+    with pytest.raises(TypeError, match=name):
         ChaseConfig().replace(**{name: value})
 
 
@@ -188,7 +202,7 @@ def test_numpy_scalars_are_accepted_and_stored_as_python_numbers():
                                          ("world_size", True), ("rho", False),
                                          ("n_units", 50.0), ("mesh_points", np.float64(9.0))])
 def test_bools_and_floats_are_not_integers(name, value):
-    with pytest.raises(ValueError, match=f"ChaseConfig.{name}"):
+    with pytest.raises(TypeError, match=f"ChaseConfig.{name}"):
         ChaseConfig(**{name: value})
 
 
@@ -227,5 +241,5 @@ def test_from_dict_complete_refuses_missing_fields():
     assert ChaseConfig.from_dict(data) == ChaseConfig()       # defaults filled in
     with pytest.raises(ValueError, match=r"\['rho'\] missing"):
         ChaseConfig.from_dict(data, complete=True)
-    with pytest.raises(ValueError, match="dict"):
+    with pytest.raises(TypeError, match="dict"):
         ChaseConfig.from_dict([("rho", 1.0)])

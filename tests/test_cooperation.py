@@ -153,18 +153,18 @@ def test_same_seed_same_tables_other_seed_other_episodes(paths, small):
 
 
 # ----------------------------------------------------------------------------- bad input
-@pytest.mark.parametrize("kwargs, match", [
-    ({"episodes": 0}, "episodes"),
-    ({"episodes": 2.5}, "episodes"),
-    ({"seed": -1}, "seed"),
-    ({"interval_seed": "a"}, "interval_seed"),
-    ({"approach_steps": 0}, "approach_steps"),
-    ({"level": 1.5}, "level"),
-    ({"level": True}, "level"),
-    ({"n_boot": 1}, "n_boot"),
+@pytest.mark.parametrize("kwargs, match, error", [
+    ({"episodes": 0}, "episodes", ValueError),
+    ({"episodes": 2.5}, "episodes", TypeError),
+    ({"seed": -1}, "seed", ValueError),
+    ({"interval_seed": "a"}, "interval_seed", TypeError),
+    ({"approach_steps": 0}, "approach_steps", ValueError),
+    ({"level": 1.5}, "level", ValueError),
+    ({"level": True}, "level", TypeError),
+    ({"n_boot": 1}, "n_boot", ValueError),
 ])
-def test_bad_arguments_raise(paths, kwargs, match):
-    with pytest.raises(ValueError, match=match):
+def test_bad_arguments_raise(paths, kwargs, match, error):
+    with pytest.raises(error, match=match):
         co.cooperation_tables(paths, **kwargs)
 
 
@@ -172,7 +172,7 @@ def test_bad_trials_raise(paths):
     agents, _ = load_agents(paths[0])
     with pytest.raises(ValueError, match="at least two"):
         co.cooperation_tables(paths[:1])
-    with pytest.raises(ValueError, match="trials must be"):
+    with pytest.raises(TypeError, match="trials must be"):
         co.cooperation_tables(str(paths[0]))
     with pytest.raises(ValueError, match=r"trials\[1\]"):
         co.cooperation_tables([agents, 3])
@@ -188,7 +188,7 @@ def test_bad_geometry_inputs_raise():
         co.chaser_angle(np.zeros((3, 2)), 0.0)
     with pytest.raises(ValueError, match="observations"):
         co.pursuit_policy(np.zeros((2, 2)), CFG)
-    with pytest.raises(ValueError, match="config"):
+    with pytest.raises(TypeError, match="config"):
         co.pursuit_policy(np.zeros((2, 4)), None)
     with pytest.raises(ValueError, match="track"):
         co.episode_measures(np.zeros((3, 3, 2)), 5, CFG)

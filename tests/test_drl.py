@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from chasebook.base.config import ChaseConfig
+from chasebook.envs import shaping
 from chasebook.study import drl
 from chasebook.study.annealing import DATA_DIR
 
@@ -43,7 +44,7 @@ def test_the_grid_is_well_formed():
 def test_shaping_reward_per_step_is_exact():
     obs = np.array([[3.0, 4.0, 0.0, 0.0], [0.5, 0.0, 1.0, 1.0]])
     after = np.array([[0.6, 0.8, 0.0, 0.0], [0.3, 0.4, 1.0, 1.0]])
-    f = drl.shaping_reward(obs, after, [False, True], beta=0.9, world_size=7.0)
+    f = shaping.shaping_reward(obs, after, [False, True], beta=0.9, world_size=7.0)
     assert f[0] == pytest.approx(0.9 * (-1.0 / 7.0) + 5.0 / 7.0, abs=1e-15)
     assert f[1] == pytest.approx(0.5 / 7.0, abs=1e-15)      # Phi = 0 at a capture
 
@@ -53,7 +54,7 @@ def test_shaping_telescopes_over_episodes():
     from chasebook.envs.gym_env import make_single_agent_env
 
     config = ChaseConfig.headline(max_steps=15)
-    env = drl.shaped_env(make_single_agent_env(config, partner="heuristic"))
+    env = shaping.shaped_env(make_single_agent_env(config, partner="heuristic"))
     endings = set()
     obs, _ = env.reset(seed=3)
     for episode in range(20):
@@ -65,8 +66,8 @@ def test_shaping_telescopes_over_episodes():
             discount *= config.beta
             if terminated or truncated:
                 break
-        last = 0.0 if terminated else drl.potential(obs)
-        expected = discount * last - drl.potential(first)
+        last = 0.0 if terminated else shaping.potential(obs)
+        expected = discount * last - shaping.potential(first)
         assert difference == pytest.approx(expected, abs=1e-12)
         endings.add(bool(terminated))
         obs, _ = env.reset()
@@ -79,8 +80,8 @@ def test_vec_shaping_matches_the_gymnasium_wrapper():
     from chasebook.envs.sb3_support import single_agent_vec_env
 
     config = ChaseConfig.headline(max_steps=15)
-    vec = drl.vec_shaping(single_agent_vec_env(1, config, seed=5), config.beta)
-    env = drl.shaped_env(make_single_agent_env(config, partner="heuristic", dtype="float32"))
+    vec = shaping.vec_shaping(single_agent_vec_env(1, config, seed=5), config.beta)
+    env = shaping.shaped_env(make_single_agent_env(config, partner="heuristic", dtype="float32"))
     v_obs = vec.reset()
     g_obs, _ = env.reset(seed=5)
     ends = 0

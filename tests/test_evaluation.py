@@ -126,7 +126,7 @@ def test_bad_arguments(agents):
         evaluate(agents, episodes=0)
     with pytest.raises(ValueError, match="seed"):
         evaluate_policy("random", CFG, episodes=1, seed=-1)
-    with pytest.raises(ValueError, match="seed"):
+    with pytest.raises(TypeError, match="seed"):
         episode_generators(True, 1)
 
 
@@ -163,3 +163,32 @@ def test_b_sees_a_in_evaluation_asks_the_policy_again_after_a_s_move():
     # the same start, then B's moves differ: it reacted to where A went
     assert all(np.array_equal(a[0], b[0]) for a, b in zip(tracks, together))
     assert not all(np.array_equal(a, b) for a, b in zip(tracks, together))
+
+
+# ------------------------------------------------------------------ one loop, two purposes
+@pytest.mark.parametrize("order", ["simultaneous", "a_then_b"])
+def test_evaluation_and_the_numpy_engine_step_through_the_same_rollout(order, monkeypatch):
+    """Evaluation and the engine's NumPy loop run one episode loop
+    (:func:`chasebook.learner.rollout.run_rollouts`): one ``rollout_step`` per step of the
+    batch, learning switched on in one, off in the other."""
+    from chasebook.learner import rollout
+    from chasebook.learning.engine import train_batch
+    from chasebook.learning.training import train
+
+    monkeypatch.setenv("CHASEBOOK_STEP_BACKEND", "numpy")
+    calls = []
+    original = rollout.rollout_step
+
+    def counting(config, positions, rngs, rows, decide, step=None):
+        calls.append(len(rows))
+        return original(config, positions, rngs, rows, decide, step)
+
+    monkeypatch.setattr(rollout, "rollout_step", counting)
+    config = CFG.replace(decision_order=order)
+    heur = evaluate_policy("heuristic", config, episodes=5, seed=4)
+    assert len(calls) == heur.steps.max() and sum(calls) == heur.steps.sum()
+    calls.clear()
+    trained = train_batch(config, [6], n_episodes=3)[0]
+    assert len(calls) == trained.steps.sum() and set(calls) == {1}
+    monkeypatch.undo()
+    assert trained.equal(train(config, 6, n_episodes=3))

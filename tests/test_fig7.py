@@ -209,14 +209,17 @@ def test_bad_input_raises_clear_errors(agents_b, table):
     agent = agents_b[0]
     with pytest.raises(ValueError, match="situation must be one of"):
         fig7.dense_greedy(agent, "B-4")
-    for bad in (1, 0, 2.5, True, "101"):
+    for bad in (1, 0):
         with pytest.raises(ValueError, match="points"):
+            fig7.dense_greedy(agent, "B-1", points=bad)
+    for bad in (2.5, True, "101"):                           # not integers: a wrong type
+        with pytest.raises(TypeError, match="points"):
             fig7.dense_greedy(agent, "B-1", points=bad)
     with pytest.raises(ValueError, match="points"):
         fig7.dense_disc(1)
     with pytest.raises(ValueError, match="agents_b must hold at least one"):
         fig7.fig7_table([])
-    with pytest.raises(ValueError, match="QAgent"):
+    with pytest.raises(TypeError, match="QAgent"):
         fig7.fig7_table([agent, "not an agent"])
     with pytest.raises(ValueError, match="tolerance"):
         fig7.fig7_table([agent], tolerance=-1.0)

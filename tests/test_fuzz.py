@@ -4,7 +4,8 @@
   then damaged -- bits flipped, bytes overwritten, the file cut short or extended.  Every load
   either returns exactly the saved data or raises ``ValueError``.
 * Configurations: random values for every field.  Construction either raises ``ValueError``
-  naming a field, or a 2-episode training runs and gives finite records.
+  (``TypeError`` for a value of the wrong type) naming a field, or a 2-episode training runs
+  and gives finite records.
 * Command line: bad arguments end with exit status 2 and one line on stderr, never a traceback.
 
 Each test takes seconds under the derandomised ``ci`` profile (``tests/conftest.py``).
@@ -217,7 +218,7 @@ def names_a_field(message: str, changes: dict) -> bool:
 def test_any_config_is_refused_naming_a_field_or_accepted(changes):
     try:
         config = ChaseConfig(**changes)
-    except ValueError as exc:
+    except (TypeError, ValueError) as exc:       # TypeError: a value of the wrong type
         assert names_a_field(str(exc), changes), (str(exc), changes)
         return
     for name, value in config.to_dict().items():       # normalised to plain Python values
@@ -237,7 +238,7 @@ def test_an_accepted_config_trains(changes):
         if "max_steps" in changes or "n_units" in changes:
             config = config.replace(**{k: changes[k] for k in ("max_steps", "n_units")
                                        if k in changes})
-    except ValueError as exc:
+    except (TypeError, ValueError) as exc:       # TypeError: a value of the wrong type
         assert names_a_field(str(exc), changes), (str(exc), changes)
         return
     result = train(config, 0, n_episodes=2)

@@ -254,22 +254,28 @@ def test_huge_finite_actions_keep_their_direction_and_true_length():
 
 
 @pytest.mark.parametrize("out_of_disc", ["error", "project"])
-@pytest.mark.parametrize("actions, match", [
-    ({"chaser_0": [np.nan, 0.0], "chaser_1": np.zeros(2)}, "chaser_0 must be finite"),
-    ({"chaser_0": np.zeros(2), "chaser_1": [np.inf, 0.0]}, "chaser_1 must be finite"),
-    ({"chaser_0": np.zeros(3), "chaser_1": np.zeros(2)}, "shape"),
-    ({"chaser_0": ["a", "b"], "chaser_1": np.zeros(2)}, "numeric"),
-    # NumPy would turn these into floats (True -> 1.0, "0.1" -> 0.1, 0.5j -> 0.0): refused
-    ({"chaser_0": np.array([True, False]), "chaser_1": np.zeros(2)}, "chaser_0.*real numbers"),
-    ({"chaser_0": np.zeros(2), "chaser_1": ["0.1", "0.2"]}, "chaser_1.*real numbers"),
-    ({"chaser_0": np.array([0.5j, 0.0]), "chaser_1": np.zeros(2)}, "chaser_0.*real numbers"),
-    ({"chaser_0": np.zeros(2)}, "no entry.*chaser_1"),
-    ({"chaser_A": np.zeros(2), "chaser_B": np.zeros(2)}, "chaser_0 is A"),
+@pytest.mark.parametrize("actions, match, error", [
+    ({"chaser_0": [np.nan, 0.0], "chaser_1": np.zeros(2)}, "chaser_0 must be finite",
+     ValueError),
+    ({"chaser_0": np.zeros(2), "chaser_1": [np.inf, 0.0]}, "chaser_1 must be finite",
+     ValueError),
+    ({"chaser_0": np.zeros(3), "chaser_1": np.zeros(2)}, "shape", ValueError),
+    ({"chaser_0": ["a", "b"], "chaser_1": np.zeros(2)}, "numeric", TypeError),
+    # NumPy would turn these into floats (True -> 1.0, "0.1" -> 0.1, 0.5j -> 0.0): refused,
+    # as entries of the wrong type
+    ({"chaser_0": np.array([True, False]), "chaser_1": np.zeros(2)}, "chaser_0.*real numbers",
+     TypeError),
+    ({"chaser_0": np.zeros(2), "chaser_1": ["0.1", "0.2"]}, "chaser_1.*real numbers",
+     TypeError),
+    ({"chaser_0": np.array([0.5j, 0.0]), "chaser_1": np.zeros(2)}, "chaser_0.*real numbers",
+     TypeError),
+    ({"chaser_0": np.zeros(2)}, "no entry.*chaser_1", ValueError),
+    ({"chaser_A": np.zeros(2), "chaser_B": np.zeros(2)}, "chaser_0 is A", ValueError),
 ])
-def test_invalid_actions_are_errors_under_both_options(out_of_disc, actions, match):
+def test_invalid_actions_are_errors_under_both_options(out_of_disc, actions, match, error):
     env = ChaseParallelEnv(SHORT, seed=0, out_of_disc=out_of_disc)
     env.reset(seed=0)
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises(error, match=match):
         env.step(actions)
 
 
@@ -308,7 +314,7 @@ def _step_accepts(action) -> bool:
     env.reset(seed=0)
     try:
         env.step({"chaser_0": action, "chaser_1": np.zeros(2)})
-    except ValueError:
+    except (TypeError, ValueError):
         return False
     return True
 

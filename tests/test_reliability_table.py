@@ -55,7 +55,7 @@ def test_config_values_at_and_beyond_the_bounds_of_some_fields(table):
         for value in table.config_candidates(name):
             try:
                 table.TINY.replace(**{name: value})
-            except ValueError as exc:
+            except (ValueError, TypeError) as exc:
                 assert f"ChaseConfig.{name}" in str(exc) or name in str(exc), (name, value)
                 tally.add("clear", f"{name}={value!r}")
             else:

@@ -167,9 +167,10 @@ def test_bad_positions_are_rejected(positions, match):
         render_frame(positions, CONFIG)
 
 
-@pytest.mark.parametrize("size", [0, 10, 2.5, True, "400"])
-def test_bad_size_is_rejected(size):
-    with pytest.raises(ValueError, match="size"):
+@pytest.mark.parametrize("size, error", [(0, ValueError), (10, ValueError), (2.5, TypeError),
+                                         (True, TypeError), ("400", TypeError)])
+def test_bad_size_is_rejected(size, error):
+    with pytest.raises(error, match="size"):
         FrameRenderer(CONFIG, size)
 
 

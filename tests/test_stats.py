@@ -99,8 +99,11 @@ def test_wilson_matches_the_study_at_its_levels(level):
 
 
 def test_rate_inputs_are_checked():
-    for bad in ((11, 10), (-1, 10), (1.5, 10), (True, 10), (1, 0)):
+    for bad in ((11, 10), (-1, 10), (1, 0)):
         with pytest.raises(ValueError):
+            S.clopper_pearson_interval(*bad)
+    for bad in ((1.5, 10), (True, 10), (1, 10.0)):
+        with pytest.raises(TypeError):
             S.clopper_pearson_interval(*bad)
     with pytest.raises(ValueError, match="level"):
         S.wilson_interval(1, 10, 1.5)

@@ -33,9 +33,10 @@ def test_wilson_interval_contains_the_rate_and_narrows_with_n():
                     for n in (10, 40, 160)]).max() < 0
 
 
-@pytest.mark.parametrize("k, n", [(-1, 10), (11, 10), (1, 0), (1.5, 10)])
-def test_wilson_interval_rejects_bad_counts(k, n):
-    with pytest.raises(ValueError):
+@pytest.mark.parametrize("k, n, error", [(-1, 10, ValueError), (11, 10, ValueError),
+                                         (1, 0, ValueError), (1.5, 10, TypeError)])
+def test_wilson_interval_rejects_bad_counts(k, n, error):
+    with pytest.raises(error):
         study.wilson_interval(k, n)
 
 

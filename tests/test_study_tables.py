@@ -16,6 +16,7 @@ import pytest
 from chasebook import ChaseConfig
 from chasebook.study import annealing as study
 from chasebook.study.sweep import Grid, run_sweep
+from chasebook.study.verdicts import verdicts
 
 HEADLINE = ChaseConfig.headline()
 HEADLINE_GAMMA = HEADLINE.gamma if HEADLINE.anneal else 1.0
@@ -174,12 +175,12 @@ def test_verdicts_as_the_book_and_readme_state(pooled, rho_table, effects):
     fig7 = study.fig7_counts(study.fig7_errors(agents_b))
     against = fig7_check.fig7_against_pursuit(fig7_check.fig7_table(agents_b))
     held = study.map_summary(study.load_table("annealing_map_heldout"))
-    found = study.verdicts(pooled, study.map_summary(pooled), study.map_summary(rho_table),
-                           effects, heuristic=heur.mean_steps, random_steps=rand.mean_steps,
-                           fig7=fig7, headline_eta=HEADLINE.eta,
-                           headline_gamma=HEADLINE_GAMMA, heldout_cells=held,
-                           cooperation=cooperation.cooperation_tables().comparisons,
-                           fig7_pursuit=against)
+    found = verdicts(pooled, study.map_summary(pooled), study.map_summary(rho_table),
+                     effects, heuristic=heur.mean_steps, random_steps=rand.mean_steps,
+                     fig7=fig7, headline_eta=HEADLINE.eta,
+                     headline_gamma=HEADLINE_GAMMA, heldout_cells=held,
+                     cooperation=cooperation.cooperation_tables().comparisons,
+                     fig7_pursuit=against)
     assert [v["verdict"] for v in found] == ["partly", "not reproduced", "partly",
                                              "not reproduced"]
     assert found[0]["headline_ok"] and not found[0]["paper_ok"]

@@ -82,18 +82,18 @@ def test_values_are_coerced_so_one_cell_has_one_name():
     assert a == b and a.hashes == b.hashes and a.names == ("eta=1.0",)
 
 
-@pytest.mark.parametrize("axes, match", [
-    ({"etaa": [0.1]}, "etaa"),
-    ({"eta": [2.0]}, "eta"),
-    ({"eta": []}, "no values"),
-    ({"eta": 0.1}, "sequence"),
-    ({"eta": [0.1, 0.1]}, "repeats"),
-    ({"anneal": [1]}, "anneal"),
-    ({"n_units": [2.5]}, "n_units"),
-    ({"search_radius": [0.99], "max_move": [0.5]}, "search_radius"),
+@pytest.mark.parametrize("axes, match, error", [
+    ({"etaa": [0.1]}, "etaa", ValueError),
+    ({"eta": [2.0]}, "eta", ValueError),
+    ({"eta": []}, "no values", ValueError),
+    ({"eta": 0.1}, "sequence", TypeError),
+    ({"eta": [0.1, 0.1]}, "repeats", ValueError),
+    ({"anneal": [1]}, "anneal", TypeError),
+    ({"n_units": [2.5]}, "n_units", TypeError),
+    ({"search_radius": [0.99], "max_move": [0.5]}, "search_radius", ValueError),
 ])
-def test_bad_axes_raise_naming_the_field(axes, match):
-    with pytest.raises(ValueError, match=match):
+def test_bad_axes_raise_naming_the_field(axes, match, error):
+    with pytest.raises(error, match=match):
         Grid.product(TINY, axes)
 
 
@@ -313,16 +313,17 @@ def test_bad_arguments_raise_before_anything_runs(tmp_path):
     grid = tiny_grid()
     for kwargs, match in [(dict(seeds=[]), "empty"), (dict(seeds=[-1]), "non-negative"),
                           (dict(seeds=[1, 1]), "repeat"), (dict(eval_episodes=0), "eval_"),
-                          (dict(workers=0), "workers"), (dict(batch=0), "batch"),
-                          (dict(executor="pool"), "Executor")]:
+                          (dict(workers=0), "workers"), (dict(batch=0), "batch")]:
         args = dict(seeds=[0], eval_episodes=10)
         args.update(kwargs)
         with pytest.raises(ValueError, match=match):
             run_sweep(grid, args.pop("seeds"), store=tmp_path / "s", **args)
+    with pytest.raises(TypeError, match="Executor"):
+        run_sweep(grid, [0], store=tmp_path / "s", eval_episodes=10, executor="pool")
     with pytest.raises(ValueError, match="window"):
         run_sweep(Grid.product(TINY.replace(n_episodes=5), eta=[0.1]), [0],
                   store=tmp_path / "s")
-    with pytest.raises(ValueError, match="Grid"):
+    with pytest.raises(TypeError, match="Grid"):
         run_sweep([TINY], [0], store=tmp_path / "s")
     assert not (tmp_path / "s").exists()
 

@@ -276,21 +276,21 @@ def test_continuous_table_counts_by_hand():
 
 
 # ---------------------------------------------------------------------------- bad input
-@pytest.mark.parametrize("kwargs, name", [
-    (dict(size=2), "size"),
-    (dict(size=5.0), "size"),
-    (dict(capture="both"), "capture"),
-    (dict(prey="smart"), "prey"),
-    (dict(max_steps=0), "max_steps"),
-    (dict(eta=1.5), "eta"),
-    (dict(beta=-0.1), "beta"),
-    (dict(epsilon=2), "epsilon"),
-    (dict(eta_decay=0.0), "eta_decay"),
-    (dict(step_reward=float("nan")), "step_reward"),
-    (dict(initial_q="0"), "initial_q"),
+@pytest.mark.parametrize("kwargs, name, error", [
+    (dict(size=2), "size", ValueError),
+    (dict(size=5.0), "size", TypeError),
+    (dict(capture="both"), "capture", ValueError),
+    (dict(prey="smart"), "prey", ValueError),
+    (dict(max_steps=0), "max_steps", ValueError),
+    (dict(eta=1.5), "eta", ValueError),
+    (dict(beta=-0.1), "beta", ValueError),
+    (dict(epsilon=2), "epsilon", ValueError),
+    (dict(eta_decay=0.0), "eta_decay", ValueError),
+    (dict(step_reward=float("nan")), "step_reward", ValueError),
+    (dict(initial_q="0"), "initial_q", TypeError),
 ])
-def test_config_rejects_bad_values_naming_the_field(kwargs, name):
-    with pytest.raises(ValueError, match=name):
+def test_config_rejects_bad_values_naming_the_field(kwargs, name, error):
+    with pytest.raises(error, match=name):
         TabularConfig(**kwargs)
 
 
@@ -316,9 +316,9 @@ def test_functions_reject_bad_input_naming_the_argument():
         env.step([0, 5])
     with pytest.raises(ValueError, match="n_episodes"):
         train_tabular(n_episodes=0)
-    with pytest.raises(ValueError, match="seed"):
+    with pytest.raises(TypeError, match="seed"):
         train_tabular(seed=None, n_episodes=1)
-    with pytest.raises(ValueError, match="config"):
+    with pytest.raises(TypeError, match="config"):
         train_tabular({"size": 5}, n_episodes=1)
     with pytest.raises(ValueError, match="tables"):
         evaluate_policy(np.zeros((2, 10, 5)))

@@ -242,25 +242,27 @@ def test_windowed_mean_of_fig_3():
     np.testing.assert_allclose(windowed_mean(np.stack([values, 2 * values]), 5)[1],
                                [6, 16, 26, 36, 46])
     assert windowed_mean(values[:5], 10).shape == (0,)
-    for bad in (0, -1, 2.5):
-        with pytest.raises(ValueError, match="window"):
+    for bad, error in ((0, ValueError), (-1, ValueError), (2.5, TypeError)):
+        with pytest.raises(error, match="window"):
             windowed_mean(values, bad)
 
 
 # ------------------------------------------------------------------------------- errors
-@pytest.mark.parametrize("n_episodes", [0, -1, 2.5, "3"])
-def test_bad_n_episodes_raise(n_episodes):
-    with pytest.raises(ValueError, match="n_episodes"):
+@pytest.mark.parametrize("n_episodes, error", [(0, ValueError), (-1, ValueError),
+                                               (2.5, TypeError), ("3", TypeError)])
+def test_bad_n_episodes_raise(n_episodes, error):
+    with pytest.raises(error, match="n_episodes"):
         train(TINY, 0, n_episodes=n_episodes)
-    with pytest.raises(ValueError, match="n_episodes"):
+    with pytest.raises(error, match="n_episodes"):
         train_batch(TINY, [0], n_episodes=n_episodes)
 
 
-@pytest.mark.parametrize("seed", [-1, 1.5, True, "0", None])
-def test_bad_seeds_raise(seed):
-    with pytest.raises(ValueError, match="seed"):
+@pytest.mark.parametrize("seed, error", [(-1, ValueError), (1.5, TypeError), (True, TypeError),
+                                         ("0", TypeError), (None, TypeError)])
+def test_bad_seeds_raise(seed, error):
+    with pytest.raises(error, match="seed"):
         train(TINY, seed, n_episodes=1)
-    with pytest.raises(ValueError, match="seed"):
+    with pytest.raises(error, match="seed"):
         train_batch(TINY, [0, seed], n_episodes=1)
 
 

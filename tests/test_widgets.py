@@ -168,10 +168,16 @@ def test_static_explorer_training(result):
 
 
 # ------------------------------------------------------------------------------ bad input
+def test_a_snapshot_that_is_not_an_integer_is_a_type_error(result):
+    with pytest.raises(TypeError, match="snapshot"):
+        explorer_frame(result, snapshot=1.0)
+    with pytest.raises(TypeError, match="snapshot"):
+        static_explorer(result, snapshot=1.0)
+
+
 @pytest.mark.parametrize("kwargs, argument", [
     ({"snapshot": 3}, "snapshot"),
     ({"snapshot": -4}, "snapshot"),
-    ({"snapshot": 1.0}, "snapshot"),
     ({"offset_b": (np.nan, 0.0)}, "offset_b"),
     ({"offset_b": (0.0, np.inf)}, "offset_b"),
     ({"offset_b": (3.6, 0.0)}, "offset_b"),

@@ -142,7 +142,7 @@ def config_table(worker: Worker) -> tuple[Tally, dict]:
             what = f"{name}={value!r}"
             try:
                 config = TINY.replace(**{name: value})
-            except ValueError as exc:
+            except (ValueError, TypeError) as exc:
                 if f"ChaseConfig.{name}" in str(exc) or name in str(exc):
                     tally.add("clear", what)
                 else:
@@ -177,7 +177,7 @@ def config_table(worker: Worker) -> tuple[Tally, dict]:
             try:
                 TINY.replace(**{name: value})
                 scalars["accepted"] += 1
-            except ValueError:
+            except (ValueError, TypeError):
                 pass
     return tally, scalars
 

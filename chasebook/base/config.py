@@ -20,15 +20,56 @@ import json
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
-import numpy as np
-
-from chasebook.base.checks import check_seed
+from chasebook.base.checks import Rule, check_int, check_seed, check_type
 from chasebook.base.detmath import geometric_term
 
 __all__ = ["ChaseConfig", "FIELD_RULES", "Rule", "check_config", "check_count", "check_seeds",
-           "check_training_budget"]
+           "check_training_budget", "check_fields", "field_rule", "ruled"]
+
+
+def ruled(default: Any, rule: Rule) -> Any:
+    """A dataclass field with its default and its :class:`~chasebook.base.checks.Rule`
+    (``dataclasses.field(default=default, metadata={"rule": rule})``): the one description of
+    what the field accepts, read by the dataclass's ``__post_init__``, by the sweep's ``--set``
+    parsing and by :data:`FIELD_RULES`."""
+    return dataclasses.field(default=default, metadata={"rule": rule})
+
+
+def field_rule(cls: type, name: str) -> Rule:
+    """The :class:`~chasebook.base.checks.Rule` of field ``name`` of the dataclass ``cls``
+    (``ValueError`` if it has no such field or the field has no rule)."""
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    if name not in fields:
+        raise ValueError(f"{cls.__name__} has no field {name!r}")
+    rule = fields[name].metadata.get("rule")
+    if not isinstance(rule, Rule):
+        raise ValueError(f"{cls.__name__}.{name} has no validation rule in its field metadata")
+    return rule
+
+
+def check_fields(instance: Any, *, normalise: bool = True) -> None:
+    """Check every field of a frozen dataclass ``instance`` by the rule in its metadata.
+
+    With ``normalise`` the checked value is stored back (numpy scalars become Python numbers,
+    so the instance stays JSON-serialisable); without, the instance keeps what it was given.
+    """
+    for f in dataclasses.fields(instance):
+        rule = field_rule(type(instance), f.name)
+        value = rule.check(f"{type(instance).__name__}.{f.name}", getattr(instance, f.name))
+        if normalise:
+            object.__setattr__(instance, f.name, value)
+
+
+_REWARD = Rule("real", -1e6, 1e6, reason="Q values reach reward / (1 - beta); the bound keeps "
+                                          "them and their squared errors far from float64 "
+                                          "overflow")
+_FLAG = Rule("bool")
+_LENGTH = Rule("real", 0.0, 1e4, low_open=True,
+               reason="a length in world units; beyond 1e4 the positions and the NGnet's "
+                      "squared distances lose float64 precision or overflow")
 
 
 @dataclass(frozen=True)
@@ -36,56 +77,75 @@ class ChaseConfig:
     """Parameters of the chase task, the Q-learner, the NGnet and the argmax search.
 
     Defaults are the paper's where it prints a value (§3.4) and documented choices elsewhere.
-    All fields are validated on construction; an invalid value raises ``ValueError`` naming the
+    All fields are validated on construction, each by the
+    :class:`~chasebook.base.checks.Rule` in its field's metadata (:data:`FIELD_RULES`): a value
+    of the wrong type raises ``TypeError``, a wrong value ``ValueError``, both naming the
     field.  The dataclass is frozen: derive variants with :meth:`replace`.
     """
 
     # ---------------------------------------------------------------- the task (§3.1-3.2)
-    world_size: float = 7.0
+    world_size: float = ruled(7.0, Rule(
+        "real", 1e-3, 1e4,
+        reason="positions and their squared distances on the torus must stay well inside "
+               "float64 range"))
     """side L of the square world with wrap-around edges (paper §3.4: 7 x 7)"""
-    capture_radius: float = 1.0
+    capture_radius: float = ruled(1.0, _LENGTH)
     """radius of the capture zone around the prey (paper §3.2: a unit circle)"""
-    case1_angle: float = math.pi / 6
+    case1_angle: float = ruled(math.pi / 6, Rule(
+        "real", 0.0, math.pi, low_open=True,
+        reason="an angle between two directions"))
     """largest angle at A between A->prey and A->B for case 1 (paper §3.2: pi/6)"""
-    case1_symmetric: bool = False
+    case1_symmetric: bool = ruled(False, _FLAG)
     """if True, case 1 also holds with the roles of A and B swapped.  Open choice 5: the paper
     writes case 1 from A's side only: D_pA < D_AB and B within pi/6 of the direction A->prey,
     i.e. B beyond the prey in a 30-degree wedge with its apex at A.  False follows the text"""
-    reward_neither: float = -0.2
+    reward_neither: float = ruled(-0.2, _REWARD)
     """reward when neither chaser is in the capture zone (paper §3.2)"""
-    reward_one_in_zone: float = -0.1
+    reward_one_in_zone: float = ruled(-0.1, _REWARD)
     """reward when exactly one chaser is in the zone.  Open choice 4: the paper states only
     'neither' (-0.2) and 'both' (case 1 / case 2).  We give the case-2 value -0.1: a chaser in
     the zone is closer to a capture than none, and -0.1 is the paper's value for 'in the zone
     but not in position'"""
-    reward_case2: float = -0.1
+    reward_case2: float = ruled(-0.1, _REWARD)
     """reward when both chasers are in the zone but case 1 fails (paper §3.2, case 2)"""
-    reward_case1: float = 0.0
+    reward_case1: float = ruled(0.0, _REWARD)
     """reward in case 1 when the capture draw fails (paper §3.2, case 1.2)"""
-    reward_capture: float = 1.0
+    reward_capture: float = ruled(1.0, _REWARD)
     """reward to both chasers on capture, which ends the episode (paper §3.2, case 1.1)"""
-    max_move: float = 1.0
+    max_move: float = ruled(1.0, Rule(
+        "real", 1e-6, 1e4,
+        reason="below 1e-6 the search meshes are finer than float64 resolves; beyond 1e4 moves "
+               "and squared distances lose precision"))
     """largest move of a chaser per step, |a| <= max_move (paper §3.1: a unit circle)"""
-    action_noise: float = 0.1
+    action_noise: float = ruled(0.1, Rule(
+        "real", 0.0, 1e4,
+        reason="a standard deviation in world units; beyond 1e4 the noisy radius is clipped to "
+               "0 or max_move whatever the action"))
     """standard deviation of the Gaussian noise added to the radius |a| of each chaser's move.
     Open choice 8: the paper says only 'small'.  0.1 is a tenth of the largest move.  The noisy
     radius is kept in [0, max_move] (the paper: each agent moves within a unit circle) and a
     zero action stays put (its direction is undefined)"""
-    prey_max_move: float = 1.0
+    prey_max_move: float = ruled(1.0, _LENGTH)
     """largest move of the prey per step (paper §3.1: within a unit circle)"""
-    prey_candidates: int = 8
+    prey_candidates: int = ruled(8, Rule(
+        "integer", 1, 1000,
+        reason="each step draws 1 + 2 * prey_candidates uniforms; more than 1000 candidates "
+               "only costs time"))
     """Open choice 7, the prey rule: each step the prey draws this many points uniformly in its
     unit disc and takes the first that brings it closer to neither chaser; if none does, it
     stays.  A fixed number of draws keeps the random stream the same length every step"""
-    max_steps: int = 200
+    max_steps: int = ruled(200, Rule(
+        "integer", 1, 10 ** 6,
+        reason="an episode of more than a million steps would run for hours"))
     """step cap of an episode, a truncation absent from the paper (open choice 10).  The
     hand-written heuristic captures in about 6 steps (never more than about 15), so a policy
     that seeks the capture never meets the cap; random chasers always do (none of 200 random
     episodes captured within 500 steps).  A capped episode counts 200 steps"""
-    bootstrap_truncated: bool = True
+    bootstrap_truncated: bool = ruled(True, _FLAG)
     """a truncated (capped) step still bootstraps from max Q(s', a'): the cap is a time limit,
     not a terminal state of the task (open choice 10)"""
-    decision_order: str = "simultaneous"
+    decision_order: str = ruled("simultaneous", Rule(
+        "choice", choices=("simultaneous", "a_then_b")))
     """Open choice 6, what B has seen when it decides.  'simultaneous': both chasers choose from
     the same observation, then A moves, then B.  'a_then_b': A chooses and moves; B chooses
     from the positions after A's move (before its own and the prey's).  §3.1 has the agents
@@ -98,16 +158,22 @@ class ChaseConfig:
     the single-agent Gymnasium environments take both actions at once and refuse 'a_then_b'"""
 
     # ---------------------------------------------------------------- Q-learning (§2.2, §2.4)
-    eta: float = 0.1
+    eta: float = ruled(0.1, Rule(
+        "real", 0.0, 1.0, low_open=True,
+        reason="eq. 1 with eta_t in both places is a convex step towards the target"))
     """initial learning coefficient eta_0 of eq. 1 (paper §3.4: 0.1).  Open choice 1: eq. 1
     prints eta and eta_t; we use eta_t in both places, so the update is a convex step"""
-    beta: float = 0.9
+    beta: float = ruled(0.9, Rule(
+        "real", 0.0, 1.0, high_open=True,
+        reason="a discount factor; at 1 the returns of the truncated task diverge"))
     """discount factor beta (paper §3.4: 0.9)"""
-    gamma: float = 0.996
+    gamma: float = ruled(0.996, Rule(
+        "real", 0.0, 1.0, low_open=True,
+        reason="the annealing factor of eta_t per episode"))
     """annealing decay, eta_t = gamma * eta_{t-1} per episode (paper §2.4, §3.4: 0.996)"""
-    anneal: bool = True
+    anneal: bool = ruled(True, _FLAG)
     """anneal eta_t; False keeps eta_t = eta (the ablation of Figs. 3-4)"""
-    update_action: str = "chosen"
+    update_action: str = ruled("chosen", Rule("choice", choices=("chosen", "executed")))
     """Open choice 14, the action Q is trained at.  'chosen': the action a the search picked, so
     the radial noise belongs to the world's transition.  'executed': the move the chaser
     actually made, of length clip(|a| + noise, 0, max_move) in the direction of a
@@ -115,22 +181,34 @@ class ChaseConfig:
     allows both; the default keeps Q a function of what the chaser can choose"""
 
     # ---------------------------------------------------------------- the NGnet (§2.3)
-    n_units: int = 50
+    n_units: int = ruled(50, Rule(
+        "integer", 1, 10 ** 4,
+        reason="memory and time grow with the number of units; 10000 is 200 times the paper's "
+               "50"))
     """number M of normalized Gaussian units (paper §3.4: 50)"""
-    rho: float = 0.1
+    rho: float = ruled(0.1, Rule(
+        "real", 0.0, 100.0, low_open=True,
+        reason="rho scales every gradient step of eqs. 5-7; above 2 a weight step overshoots "
+               "its target, and far above it the weights overflow"))
     """gradient-descent learning coefficient rho of eq. 5 (paper §3.4: 0.1)"""
-    init_sigma: float = 0.5
+    init_sigma: float = ruled(0.5, Rule(
+        "real", 1e-3, 1e3,
+        reason="alpha = sigma^-2 then lies in [1e-6, 1e6], where the Gaussians' exponents stay "
+               "inside float64 range"))
     """initial standard deviation of every unit, in NGnet input units.  Open choice 2: the
     paper gives no initial parameters.  The initial centres lie in [-1, 1] per coordinate
     (``init_centres``); with 50 units in 6-D neighbouring centres are about 1 apart, and
     sigma = 0.5 makes neighbours overlap without one unit covering everything"""
-    init_weight: float = 0.0
+    init_weight: float = ruled(0.0, _REWARD)
     """initial output weight w_i of every unit (open choice 2).  Zero is optimistic against the
     mostly negative rewards, which drives the greedy chasers to try new actions"""
-    init_centres: str = "uniform"
+    init_centres: str = ruled("uniform", Rule("choice", choices=("uniform",)))
     """how initial centres are drawn (open choice 2): 'uniform' puts state coordinates
     uniformly in [-1, 1] and action coordinates uniformly in the unit disc"""
-    state_scale: float | None = 1.0
+    state_scale: float | None = ruled(1.0, Rule(
+        "real", 1e-6, 1e3, optional=True,
+        reason="the NGnet's inputs are relative positions times this factor; the bounds keep "
+               "their squared distances inside float64 range"))
     """factor applied to the relative positions (world units, in [-L/2, L/2)) before they enter
     the NGnet (open choice 2).  The paper feeds the relative positions themselves, so the
     default is 1: the initial centres (uniform in [-1, 1] per coordinate, ``init_centres``)
@@ -138,48 +216,58 @@ class ChaseConfig:
     the outermost units extend over the rest of the world (normalized units reach to
     infinity).  None means 2 / L, which maps the whole world onto [-1, 1] and spreads the
     centres over it; the chapter *Learning to chase* measures that this choice does not learn"""
-    alpha_floor: float = 1e-2
+    alpha_floor: float = ruled(1e-2, Rule(
+        "real", 1e-12, 1e6,
+        reason="a lower bound on alpha = sigma^-2; the range keeps every unit's exponent inside "
+               "float64 range"))
     """lower bound kept on every alpha_i = sigma_i^-2 after a gradient step of eq. 7 (open
     choice 3: nothing in eq. 5 keeps alpha positive).  1e-2 is sigma = 10, a unit flatter than
     the whole scaled input box; every use of the floor is counted in the training diagnostics"""
-    learn_centres: bool = True
+    learn_centres: bool = ruled(True, _FLAG)
     """train the centres mu_i by eq. 6 (the paper trains all of theta)"""
-    learn_alphas: bool = True
+    learn_alphas: bool = ruled(True, _FLAG)
     """train the inverse variances alpha_i by eq. 7 (the paper trains all of theta)"""
 
     # ---------------------------------------------------------------- argmax search (§3.3)
-    search_radius: float = 0.95
+    search_radius: float = ruled(0.95, Rule(
+        "real", 1e-9, 1e4,
+        reason="the radius of the first search circle, at most max_move; the finer circles "
+               "reach 1e-9 of it, which must stay far from float64 underflow"))
     """radius I_0 of the first search circle around a_0 = (0, 0) (paper §3.3: 0.95)"""
-    mesh_points: int = 9
+    mesh_points: int = ruled(9, Rule(
+        "integer", 3, 101,
+        reason="with 2 points per axis no mesh point lies inside the circle; 101 x 101 "
+               "candidates per level is already 125 times the default's cost"))
     """points per axis of the square mesh laid over each search circle; only points inside the
     circle (and inside |a| <= max_move) are candidates.  Open choice 9: odd, so the circle's
     centre is a candidate and Q never decreases from one level to the next"""
-    search_shrink: float = 0.25
+    search_shrink: float = ruled(0.25, Rule(
+        "real", 0.0, 1.0, low_open=True, high_open=True,
+        reason="the ratio of successive search radii: the circles shrink"))
     """ratio I_{n+1} / I_n of successive search radii.  Open choice 9: the paper prints
     I_1 = 0.05 I_0, which with any coarse mesh leaves gaps between the first grid points that the
     next circle never visits; 0.25 is about one mesh spacing of a 9-point mesh (2/8), so the
     next circle covers the neighbourhood of the best point.  The printed 0.05 is available"""
-    search_levels: int = 4
+    search_levels: int = ruled(4, Rule(
+        "integer", 1, 64,
+        reason="the last radius must also stay above MIN_RELATIVE_SEARCH_RADIUS of the first; "
+               "more circles only cost time"))
     """number of circles searched, coarse to fine ('until I_n is small enough', open choice 9).
     With 0.95 and 0.25 the last radius is 0.015 and the last spacing 0.004"""
 
     # ---------------------------------------------------------------- training and evaluation
-    n_episodes: int = 1000
+    n_episodes: int = ruled(1000, Rule(
+        "integer", 1, 10 ** 7,
+        reason="ten million episodes of one trial would run for days"))
     """episodes per training trial (open choice 11: the paper does not say how many Fig. 3
     spans)"""
-    snapshot_every: int = 100
+    snapshot_every: int = ruled(100, Rule("integer", 1, None))
     """keep a copy of both networks every this many episodes (and at the end)"""
 
     # ------------------------------------------------------------------------------------------
     def __post_init__(self) -> None:
-        # every field by its rule in FIELD_RULES (numpy scalars become Python numbers, so the
-        # config stays JSON-serialisable), then the rules that tie several fields together
-        for f in dataclasses.fields(self):
-            rule = FIELD_RULES.get(f.name)
-            if rule is None:
-                raise ValueError(f"ChaseConfig.{f.name} has no validation rule in FIELD_RULES")
-            object.__setattr__(self, f.name, rule.check(f"ChaseConfig.{f.name}",
-                                                        getattr(self, f.name)))
+        # every field by the rule in its metadata, then the rules that tie fields together
+        check_fields(self)
         for check in _CROSS_CHECKS:
             check(self)
         check_training_budget(self, self.n_episodes, "ChaseConfig.n_episodes")
@@ -225,9 +313,7 @@ class ChaseConfig:
         Unknown keys raise ``ValueError``; so do missing ones if ``complete`` (a saved file must
         say every value it was made with: a default filled in could differ from the one used).
         """
-        if not isinstance(data, Mapping):
-            raise ValueError(f"a ChaseConfig is rebuilt from a dict of its fields, got "
-                             f"{type(data).__name__}")
+        check_type("data", data, Mapping, "a dict of ChaseConfig fields")
         names = {f.name for f in dataclasses.fields(cls)}
         unknown = set(data) - names
         if unknown:
@@ -271,172 +357,10 @@ its reason measured in the book's chapter *Learning to chase*:
 
 
 # ----------------------------------------------------------------------------- validation
-_INTEGER_TYPES = (int, np.integer)
-_REAL_TYPES = (int, float, np.integer, np.floating)
-_BOOL_TYPES = (bool, np.bool_)
-
-
-@dataclass(frozen=True)
-class Rule:
-    """What one :class:`ChaseConfig` field accepts.
-
-    ``kind`` is ``"real"`` (a finite number; numpy scalars accepted, stored as float),
-    ``"integer"`` (stored as int), ``"bool"`` or ``"choice"`` (one of ``choices``).  Numbers lie
-    in ``[low, high]`` (an end is excluded if ``low_open`` / ``high_open``; None: no bound);
-    ``reason`` says why the range is what it is and is part of the error message.
-    ``optional`` also accepts None.
-    """
-
-    kind: str
-    low: float | None = None
-    high: float | None = None
-    low_open: bool = False
-    high_open: bool = False
-    reason: str = ""
-    choices: tuple[Any, ...] = ()
-    optional: bool = False
-
-    def describe(self) -> str:
-        """The accepted values in words, e.g. ``'a number in (0, 1]'``."""
-        if self.kind == "bool":
-            text = "True or False"
-        elif self.kind == "choice":
-            text = "one of " + ", ".join(repr(c) for c in self.choices)
-        else:
-            noun = "an integer" if self.kind == "integer" else "a finite number"
-            if self.low is None and self.high is None:
-                text = noun
-            elif self.high is None:
-                text = f"{noun} {'>' if self.low_open else '>='} {self.low:g}"
-            elif self.low is None:
-                text = f"{noun} {'<' if self.high_open else '<='} {self.high:g}"
-            else:
-                text = (f"{noun} in {'(' if self.low_open else '['}{self.low:g}, "
-                        f"{self.high:g}{')' if self.high_open else ']'}")
-        return f"None or {text}" if self.optional else text
-
-    def _fail(self, name: str, value: Any) -> ValueError:
-        why = f" ({self.reason})" if self.reason else ""
-        return ValueError(f"{name} must be {self.describe()}, got {value!r}{why}")
-
-    def check(self, name: str, value: Any) -> Any:
-        """The value, normalised to a Python type, or ``ValueError`` naming ``name``."""
-        if value is None and self.optional:
-            return None
-        if self.kind == "bool":
-            if not isinstance(value, _BOOL_TYPES):
-                raise self._fail(name, value)
-            return bool(value)
-        if self.kind == "choice":
-            if not isinstance(value, str) or value not in self.choices:
-                raise self._fail(name, value)
-            return str(value)
-        if isinstance(value, _BOOL_TYPES):
-            raise self._fail(name, value)
-        if self.kind == "integer":
-            if not isinstance(value, _INTEGER_TYPES):
-                raise self._fail(name, value)
-            number: float = int(value)
-        else:
-            if not isinstance(value, _REAL_TYPES):
-                raise self._fail(name, value)
-            try:
-                number = float(value)
-            except OverflowError:
-                raise self._fail(name, value) from None
-            if not math.isfinite(number):
-                raise self._fail(name, value)
-        if self.low is not None and (number < self.low or (self.low_open and number == self.low)):
-            raise self._fail(name, value)
-        if self.high is not None and (number > self.high
-                                      or (self.high_open and number == self.high)):
-            raise self._fail(name, value)
-        return number
-
-
-_REWARD = Rule("real", -1e6, 1e6, reason="Q values reach reward / (1 - beta); the bound keeps "
-                                          "them and their squared errors far from float64 "
-                                          "overflow")
-_FLAG = Rule("bool")
-_LENGTH = Rule("real", 0.0, 1e4, low_open=True,
-               reason="a length in world units; beyond 1e4 the positions and the NGnet's "
-                      "squared distances lose float64 precision or overflow")
-
-FIELD_RULES: dict[str, Rule] = {
-    "world_size": Rule("real", 1e-3, 1e4, reason="positions and their squared distances on the "
-                                                 "torus must stay well inside float64 range"),
-    "capture_radius": _LENGTH,
-    "case1_angle": Rule("real", 0.0, math.pi, low_open=True,
-                        reason="an angle between two directions"),
-    "case1_symmetric": _FLAG,
-    "reward_neither": _REWARD,
-    "reward_one_in_zone": _REWARD,
-    "reward_case2": _REWARD,
-    "reward_case1": _REWARD,
-    "reward_capture": _REWARD,
-    "max_move": Rule("real", 1e-6, 1e4,
-                     reason="below 1e-6 the search meshes are finer than float64 resolves; "
-                            "beyond 1e4 moves and squared distances lose precision"),
-    "action_noise": Rule("real", 0.0, 1e4,
-                         reason="a standard deviation in world units; beyond 1e4 the noisy "
-                                "radius is clipped to 0 or max_move whatever the action"),
-    "prey_max_move": _LENGTH,
-    "prey_candidates": Rule("integer", 1, 1000,
-                            reason="each step draws 1 + 2 * prey_candidates uniforms; more than "
-                                   "1000 candidates only costs time"),
-    "max_steps": Rule("integer", 1, 10 ** 6,
-                      reason="an episode of more than a million steps would run for hours"),
-    "bootstrap_truncated": _FLAG,
-    "decision_order": Rule("choice", choices=("simultaneous", "a_then_b")),
-    "eta": Rule("real", 0.0, 1.0, low_open=True,
-                reason="eq. 1 with eta_t in both places is a convex step towards the target"),
-    "beta": Rule("real", 0.0, 1.0, high_open=True,
-                 reason="a discount factor; at 1 the returns of the truncated task diverge"),
-    "gamma": Rule("real", 0.0, 1.0, low_open=True,
-                  reason="the annealing factor of eta_t per episode"),
-    "anneal": _FLAG,
-    "update_action": Rule("choice", choices=("chosen", "executed")),
-    "n_units": Rule("integer", 1, 10 ** 4,
-                    reason="memory and time grow with the number of units; 10000 is 200 times "
-                           "the paper's 50"),
-    "rho": Rule("real", 0.0, 100.0, low_open=True,
-                reason="rho scales every gradient step of eqs. 5-7; above 2 a weight step "
-                       "overshoots its target, and far above it the weights overflow"),
-    "init_sigma": Rule("real", 1e-3, 1e3,
-                       reason="alpha = sigma^-2 then lies in [1e-6, 1e6], where the Gaussians' "
-                              "exponents stay inside float64 range"),
-    "init_weight": _REWARD,
-    "init_centres": Rule("choice", choices=("uniform",)),
-    "state_scale": Rule("real", 1e-6, 1e3, optional=True,
-                        reason="the NGnet's inputs are relative positions times this factor; "
-                               "the bounds keep their squared distances inside float64 range"),
-    "alpha_floor": Rule("real", 1e-12, 1e6,
-                        reason="a lower bound on alpha = sigma^-2; the range keeps every unit's "
-                               "exponent inside float64 range"),
-    "learn_centres": _FLAG,
-    "learn_alphas": _FLAG,
-    "search_radius": Rule("real", 1e-9, 1e4,
-                          reason="the radius of the first search circle, at most max_move; the "
-                                 "finer circles reach 1e-9 of it, which must stay far from "
-                                 "float64 underflow"),
-    "mesh_points": Rule("integer", 3, 101,
-                        reason="with 2 points per axis no mesh point lies inside the circle; "
-                               "101 x 101 candidates per level is already 125 times the "
-                               "default's cost"),
-    "search_shrink": Rule("real", 0.0, 1.0, low_open=True, high_open=True,
-                          reason="the ratio of successive search radii: the circles shrink"),
-    "search_levels": Rule("integer", 1, 64,
-                          reason="the last radius must also stay above "
-                                 "MIN_RELATIVE_SEARCH_RADIUS of the first; more circles only "
-                                 "cost time"),
-    "n_episodes": Rule("integer", 1, 10 ** 7,
-                       reason="ten million episodes of one trial would run for days"),
-    "snapshot_every": Rule("integer", 1, None),
-}
-"""The accepted values of every :class:`ChaseConfig` field (checked on construction).
-
-A new field needs an entry here; construction fails with a message naming a field that has
-none."""
+FIELD_RULES: Mapping[str, Rule] = MappingProxyType(
+    {f.name: field_rule(ChaseConfig, f.name) for f in dataclasses.fields(ChaseConfig)})
+"""The accepted values of every :class:`ChaseConfig` field, read from the fields' metadata
+(``ruled(default, Rule(...))``; a read-only view: the metadata is the one description)."""
 
 MIN_RELATIVE_SEARCH_RADIUS = 1e-9
 """The last search radius must be at least this fraction of the first: below it the mesh spacing
@@ -472,16 +396,20 @@ def check_count(name: str, value: Any, *, low: int = 1, high: int | None = None,
                 reason: str = "") -> int:
     """An integer argument (Python or numpy, not a bool) in ``[low, high]``, as a Python int.
 
-    Raises ``ValueError`` naming ``name`` otherwise; used for the counts passed to the training
-    and evaluation functions, so that they accept exactly what :class:`ChaseConfig` accepts.
+    Raises ``TypeError`` for a non-integer and ``ValueError`` for an integer out of range,
+    naming ``name`` (:func:`~chasebook.base.checks.check_int`); used for the counts passed to
+    the training and evaluation functions, so that they accept exactly what
+    :class:`ChaseConfig` accepts.
     """
-    return Rule("integer", low, high, reason=reason).check(name, value)
+    return check_int(name, value, low, high, reason=reason)
 
 
 def check_seeds(seeds: Any, name: str = "seeds") -> list[int]:
-    """A non-empty sequence of seeds (see :func:`check_seed`), as a list of Python ints."""
+    """A non-empty sequence of seeds (see :func:`~chasebook.base.checks.check_seed`), as a list
+    of Python ints: ``TypeError`` for a non-sequence or a seed of the wrong type, ``ValueError``
+    for an empty sequence or a negative seed."""
     if isinstance(seeds, (str, bytes, Mapping)) or not hasattr(seeds, "__iter__"):
-        raise ValueError(f"{name} must be a sequence of non-negative integers, got {seeds!r}")
+        raise TypeError(f"{name} must be a sequence of non-negative integers, got {seeds!r}")
     out = []
     for k, seed in enumerate(seeds):
         check_seed(seed, f"{name}[{k}]")
@@ -493,9 +421,7 @@ def check_seeds(seeds: Any, name: str = "seeds") -> list[int]:
 
 def check_config(config: Any, name: str = "config") -> "ChaseConfig":
     """``config`` itself if it is a :class:`ChaseConfig`, else ``TypeError``."""
-    if not isinstance(config, ChaseConfig):
-        raise TypeError(f"{name} must be a ChaseConfig, got {type(config).__name__}")
-    return config
+    return check_type(name, config, ChaseConfig, "a ChaseConfig")
 
 
 def check_training_budget(config: "ChaseConfig", n_episodes: Any,

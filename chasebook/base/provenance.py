@@ -27,6 +27,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from chasebook.base.backends import search_backend, step_backend
+from chasebook.base.checks import check_type
 from chasebook.base.version import __version__
 
 __all__ = ["machine_record", "write_provenance", "read_provenance", "provenance_path",
@@ -211,11 +212,10 @@ def write_provenance(path, command: str, extra: dict[str, Any] | None = None, *,
     :func:`machine_record`; keys are sorted.
     """
     path = Path(path)
-    if not isinstance(command, str) or not command.strip():
+    check_type("command", command, str, "a non-empty string")
+    if not command.strip():
         raise ValueError(f"command must be a non-empty string, got {command!r}")
-    extra = {} if extra is None else extra
-    if not isinstance(extra, dict):
-        raise ValueError(f"extra must be a dict, got {type(extra).__name__}")
+    extra = check_type("extra", {} if extra is None else extra, dict)
     files = [path] if files is None else [Path(f) for f in files]
     missing = [str(f) for f in files if not f.is_file()]
     if missing:

@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from chasebook.base.checks import check_choice
 from chasebook.task.actions import ACTION_TOLERANCE, checked_action
 from chasebook.task.chase import vector_norm
 
@@ -63,18 +64,12 @@ ENV_ENTRY_POINT = "chasebook.envs.gym_env:make_single_agent_env"
 
 def check_out_of_disc(out_of_disc: Any) -> str:
     """``out_of_disc`` if it is one of :data:`OUT_OF_DISC`, else ``ValueError``."""
-    if not isinstance(out_of_disc, str) or out_of_disc not in OUT_OF_DISC:
-        raise ValueError(f"out_of_disc must be one of {list(OUT_OF_DISC)}, "
-                         f"got {out_of_disc!r}")
-    return out_of_disc
+    return check_choice("out_of_disc", out_of_disc, tuple(OUT_OF_DISC))
 
 
 def check_action_space(action_space: Any) -> str:
     """``action_space`` if it is one of :data:`ACTION_SPACES`, else ``ValueError``."""
-    if not isinstance(action_space, str) or action_space not in ACTION_SPACES:
-        raise ValueError(f"action_space must be one of {list(ACTION_SPACES)}, "
-                         f"got {action_space!r}")
-    return action_space
+    return check_choice("action_space", action_space, tuple(ACTION_SPACES))
 
 
 def space_dtype(dtype: Any) -> np.dtype:

@@ -38,6 +38,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from chasebook.base.checks import check_int
 from chasebook.base.config import ChaseConfig
 from chasebook.envs.options import DEFAULT_OUT_OF_DISC, check_out_of_disc, space_dtype
 from chasebook.envs.policies import episode_actor
@@ -83,9 +84,7 @@ _ROWS = (CHASER_B, CHASER_A, PREY)          # drawing order: the prey on top
 
 
 def _check_size(size: Any) -> int:
-    if isinstance(size, bool) or not isinstance(size, (int, np.integer)) or size < 32:
-        raise ValueError(f"size must be an integer number of pixels >= 32, got {size!r}")
-    return int(size)
+    return check_int("size", size, 32, reason="a number of pixels")
 
 
 def _check_frame_positions(positions: Any) -> np.ndarray:
@@ -277,8 +276,7 @@ class EpisodeFrames:
 
     def __init__(self, config: ChaseConfig, size: int | None = None,
                  trail: int = TRAIL_STEPS) -> None:
-        if isinstance(trail, bool) or not isinstance(trail, (int, np.integer)) or trail < 0:
-            raise ValueError(f"trail must be a non-negative integer, got {trail!r}")
+        check_int("trail", trail, 0)
         self.config = config
         self.size = FRAME_SIZE if size is None else _check_size(size)
         self.trail = int(trail)
@@ -553,9 +551,8 @@ def record_episode(path: str | os.PathLike, policy: Any = "heuristic",
     config = ChaseConfig() if config is None else config
     check_out_of_disc(out_of_disc)
     dtype = space_dtype(dtype)
-    if max_steps is not None and (isinstance(max_steps, bool) or not isinstance(
-            max_steps, (int, np.integer)) or max_steps < 1):
-        raise ValueError(f"max_steps must be a positive integer or None, got {max_steps!r}")
+    if max_steps is not None:
+        check_int("max_steps", max_steps, 1, reason="or None")
     suffix = Path(path).suffix.lower()
     if suffix not in (".gif", ".mp4"):
         raise ValueError(f"video path must end in .gif or .mp4, got {str(path)!r}")

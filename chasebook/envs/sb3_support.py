@@ -42,6 +42,7 @@ from typing import Any
 
 import numpy as np
 
+from chasebook.base.checks import check_int
 from chasebook.base.config import ChaseConfig
 
 __all__ = ["DRL_EXTRA", "RESET_INFO", "sb3_available", "single_agent_vec_env",
@@ -158,8 +159,7 @@ def shared_policy_vec_env(copies: int = 1, config: ChaseConfig | None = None, *,
     import supersuit as ss
     from stable_baselines3.common.vec_env import VecMonitor
 
-    if isinstance(copies, bool) or not isinstance(copies, (int, np.integer)) or copies < 1:
-        raise ValueError(f"copies must be a positive integer, got {copies!r}")
+    check_int("copies", copies, 1)
     parallel = _row_env_class()(config, dtype=dtype, **options)
     rows = ss.pettingzoo_env_to_vec_env_v1(parallel)
     venv = ss.concat_vec_envs_v1(rows, int(copies), num_cpus=0, base_class="gymnasium")

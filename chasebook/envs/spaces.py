@@ -31,6 +31,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
     raise ImportError("chasebook.envs.spaces needs Gymnasium: "
                       "pip install chasebook[gymnasium]") from exc
 
+from chasebook.base.checks import check_real
 from chasebook.envs.options import action_in_disc, space_dtype
 from chasebook.task.actions import ACTION_TOLERANCE
 from chasebook.task.chase import uniform_disc_from_uniforms, vector_norm
@@ -60,12 +61,7 @@ class Disc(gymnasium.spaces.Space[np.ndarray]):
 
     def __init__(self, radius: float = 1.0, seed: int | np.random.Generator | None = None,
                  dtype: Any = np.float64):
-        if isinstance(radius, bool) or not isinstance(radius, (int, float, np.integer,
-                                                               np.floating)):
-            raise TypeError(f"Disc radius must be a real number, got {type(radius).__name__}")
-        if not (np.isfinite(radius) and radius > 0):
-            raise ValueError(f"Disc radius must be finite and positive, got {radius!r}")
-        self.radius = float(radius)
+        self.radius = check_real("Disc radius", radius, 0.0, low_open=True)
         super().__init__(shape=(2,), dtype=space_dtype(dtype), seed=seed)
 
     @property
@@ -95,7 +91,7 @@ class Disc(gymnasium.spaces.Space[np.ndarray]):
         :meth:`ChaseParallelEnv.step` accepts with ``out_of_disc="error"`` (the same check)."""
         try:
             action_in_disc(x, "x", self.radius, "error")
-        except ValueError:
+        except (TypeError, ValueError):
             return False
         return True
 

@@ -27,6 +27,7 @@ import numpy as np
 
 from chasebook.base import detmath
 from chasebook.base.backends import check_backend, step_backend
+from chasebook.base.checks import check_int
 from chasebook.base.config import ChaseConfig
 from chasebook.learner.argmax import SearchResult, StackSearch, ngnet_mesh_search
 from chasebook.model.mesh import Mesh
@@ -269,9 +270,7 @@ class QAgent:
     def q_over_disc(self, obs, resolution: int = 61) -> DiscValues:
         """Q(s, a) on a ``resolution x resolution`` grid over the action disc (NaN outside it),
         the heat maps of Figs. 6-7."""
-        if (not isinstance(resolution, (int, np.integer)) or isinstance(resolution, bool)
-                or resolution < 2):
-            raise ValueError(f"resolution must be an integer >= 2, got {resolution!r}")
+        check_int("resolution", resolution, 2)
         max_move = self.config.max_move
         grid = np.linspace(-max_move, max_move, resolution)
         xx, yy = np.meshgrid(grid, grid, indexing="ij")

@@ -39,8 +39,9 @@ from typing import Any
 
 import numpy as np
 
-from chasebook.base.checks import (check_choice, check_finite, check_int, check_seed, check_unit,
-                                   is_real, progress_bar)
+from chasebook.base.checks import (Rule, check_bool, check_finite, check_int, check_real,
+                                   check_seed, check_type, check_unit, progress_bar)
+from chasebook.base.config import check_fields, ruled
 from chasebook.base.detmath import geometric_term
 from chasebook.task.grid_pursuit import (ACTIONS, CAPTURE_RULES, MOVES, PREY_RULES, GridPursuit,
                                          state_index)
@@ -63,59 +64,57 @@ __all__ = [
 ]
 
 # ------------------------------------------------------------------------------ configuration
+_FINITE = Rule("real")
+_UNIT = Rule("real", 0.0, 1.0)
+
+
 @dataclass(frozen=True)
 class TabularConfig:
     """Parameters of the grid pursuit and of the two tabular Q-learners.
 
-    Every field is validated on construction; an invalid value raises ``ValueError`` naming the
-    field.  The rules these fields select are described in the module docstring.
+    Every field is validated on construction by the :class:`~chasebook.base.checks.Rule` in
+    its field's metadata: a value of the wrong type raises ``TypeError``, a wrong value
+    ``ValueError``, both naming the field.  The rules these fields select are described in the
+    module docstring.
     """
 
-    size: int = 5
+    size: int = ruled(5, Rule("integer", 3))
     """side of the square torus of cells.  5 x 5 keeps the table at 5**4 states x 5 actions =
     3125 entries per hunter, small enough to learn in a few seconds"""
-    capture: str = "opposite"
+    capture: str = ruled("opposite", Rule("choice", choices=CAPTURE_RULES))
     """capture rule: 'opposite' (both hunters next to the prey on opposite sides, the grid
     version of the paper's case 1) or 'adjacent' (both next to the prey, anywhere)"""
-    prey: str = "random"
+    prey: str = ruled("random", Rule("choice", choices=PREY_RULES))
     """prey rule: 'random' (uniform over the five moves) or 'evasive' (uniform over the moves
     that approach neither hunter, the grid version of the paper's prey)"""
-    max_steps: int = 500
+    max_steps: int = ruled(500, Rule("integer", 1))
     """rounds after which an episode is truncated.  Random hunters need about 150 rounds on
     average on the 5 x 5 torus (with a long tail); learned ones fewer than 10"""
-    step_reward: float = -0.1
+    step_reward: float = ruled(-0.1, _FINITE)
     """reward to both hunters for each round without a capture"""
-    capture_reward: float = 1.0
+    capture_reward: float = ruled(1.0, _FINITE)
     """reward to both hunters for the capturing round, which ends the episode (paper §3.2:
     1.0)"""
-    eta: float = 0.1
+    eta: float = ruled(0.1, _UNIT)
     """learning coefficient eta_0 of eq. 1 (paper §3.4: 0.1)"""
-    eta_decay: float = 1.0
+    eta_decay: float = ruled(1.0, Rule("real", 0.0, 1.0, low_open=True))
     """annealing eta_t = eta * eta_decay**t, t the episode (paper §2.4).  1.0, no annealing,
     is our default: a table learns each entry separately, and with the paper's 0.996 eta_t is
     below 0.002 after 1000 episodes, which all but freezes entries first visited late.  The
     paper anneals to steady a function approximator; the chapter's exercises try it here"""
-    beta: float = 0.9
+    beta: float = ruled(0.9, _UNIT)
     """discount factor beta of eq. 1 (paper §3.4: 0.9)"""
-    epsilon: float = 0.1
+    epsilon: float = ruled(0.1, _UNIT)
     """probability that a hunter takes a uniformly random move instead of its greedy one
     (epsilon-greedy exploration; the paper's continuous chasers explore only through their
     action noise)"""
-    initial_q: float = 0.0
+    initial_q: float = ruled(0.0, _FINITE)
     """initial value of every table entry.  0 is optimistic against the step reward -0.1, so
     untried moves look better than tried ones and greedy hunters explore"""
 
     def __post_init__(self) -> None:
-        check_int("TabularConfig.size", self.size, 3)
-        check_choice("TabularConfig.capture", self.capture, CAPTURE_RULES)
-        check_choice("TabularConfig.prey", self.prey, PREY_RULES)
-        check_int("TabularConfig.max_steps", self.max_steps, 1)
-        for name in ("step_reward", "capture_reward", "initial_q"):
-            check_finite(f"TabularConfig.{name}", getattr(self, name))
-        for name in ("eta", "beta", "epsilon"):
-            check_unit(f"TabularConfig.{name}", getattr(self, name))
-        if not is_real(self.eta_decay) or not 0.0 < self.eta_decay <= 1.0:
-            raise ValueError(f"TabularConfig.eta_decay must lie in (0, 1], got {self.eta_decay!r}")
+        # every field by the rule in its metadata; the values are kept as given
+        check_fields(self, normalise=False)
 
     @property
     def n_states(self) -> int:
@@ -142,9 +141,7 @@ class TabularConfig:
 def _config(config: TabularConfig | None) -> TabularConfig:
     if config is None:
         return TabularConfig()
-    if not isinstance(config, TabularConfig):
-        raise ValueError(f"config must be a TabularConfig or None, got {type(config).__name__}")
-    return config
+    return check_type("config", config, TabularConfig, "a TabularConfig or None")
 
 
 # ------------------------------------------------------------------------------ eq. (1)
@@ -303,8 +300,7 @@ class TabularResult:
 
     def head_tail_means(self, fraction: float = 0.1) -> tuple[float, float]:
         """Mean steps of the first and of the last ``fraction`` of the episodes."""
-        if not is_real(fraction) or not 0.0 < fraction <= 1.0:
-            raise ValueError(f"fraction must lie in (0, 1], got {fraction!r}")
+        check_real("fraction", fraction, 0.0, 1.0, low_open=True)
         k = max(1, int(round(fraction * self.n_episodes)))
         return float(self.steps[:k].mean()), float(self.steps[-k:].mean())
 
@@ -345,8 +341,7 @@ def train_tabular(config: TabularConfig | None = None, *, seed: int = 0,
     config = _config(config)
     check_seed(seed)
     n_episodes = check_int("n_episodes", n_episodes, 1)
-    if not isinstance(progress, bool):
-        raise ValueError(f"progress must be True or False, got {progress!r}")
+    check_bool("progress", progress)
 
     env = config.make_env()
     env_rng, rng_a, rng_b = _rngs(seed, 3)
@@ -580,13 +575,10 @@ def continuous_table_size(cell_size: float, *, world_size: float = 7.0,
     -------
     ContinuousTableSize
     """
-    if not is_real(world_size) or not world_size > 0 or not math.isfinite(world_size):
-        raise ValueError(f"world_size must be a positive number, got {world_size!r}")
-    if not is_real(max_move) or not max_move > 0 or not math.isfinite(max_move):
-        raise ValueError(f"max_move must be a positive number, got {max_move!r}")
-    if not is_real(cell_size) or not 0 < cell_size <= world_size:
-        raise ValueError(f"cell_size must lie in (0, world_size={world_size}], "
-                         f"got {cell_size!r}")
+    check_real("world_size", world_size, 0.0, low_open=True)
+    check_real("max_move", max_move, 0.0, low_open=True)
+    check_real("cell_size", cell_size, 0.0, world_size, low_open=True,
+               reason=f"at most world_size={world_size}")
     if max_move / cell_size > 1e6:
         raise ValueError(f"cell_size={cell_size!r} is too fine to count the action lattice "
                          f"(more than 1e6 points per axis)")

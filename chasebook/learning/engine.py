@@ -18,10 +18,11 @@ There are two step loops, chosen by :func:`chasebook.base.backends.step_backend`
   repacked only when a trial runs out of episodes.  What is left in Python per step is each
   trial's draw from its generator (the stream contract of
   :func:`chasebook.task.chase.draw_step_randomness`, drawn into a buffer) and five kernel calls.
-* ``"numpy"`` (:func:`_run_numpy`): the reference functions on gathered stacks, stepping the
-  world through :func:`chasebook.learner.rollout.advance`.  When B sees A's move
-  (``decision_order='a_then_b'``, which the compiled loop does not implement) this loop runs
-  the two-stage step of :func:`chasebook.learning.training.train`.
+* ``"numpy"`` (:func:`_run_numpy`): the reference functions on gathered stacks, in the episode
+  loop evaluation runs too (:func:`chasebook.learner.rollout.run_rollouts`, which holds the
+  decision order), with the learning hooked in.  When B sees A's move
+  (``decision_order='a_then_b'``, which the compiled loop does not implement) B's update
+  waits as in :func:`chasebook.learning.training.train`.
 
 :func:`train_batch` also spreads independent chunks of trials over worker processes; the
 results do not depend on the number of workers.
@@ -40,11 +41,10 @@ from chasebook.base.checks import progress_bar
 from chasebook.base.config import (ChaseConfig, check_config, check_count, check_seeds,
                                    check_training_budget)
 from chasebook.learner.qlearning import greedy_actions, init_q_networks, q_learning_step
-from chasebook.learner.rollout import advance, draw_steps
+from chasebook.learner.rollout import run_rollouts
 from chasebook.learning.training import TrainResult, snapshot_schedule, trial_generators
 from chasebook.model.mesh import Mesh
-from chasebook.task.chase import (STEP_DRAWS_EXTRA, after_a_move, initial_positions, observations,
-                                  step_positions)
+from chasebook.task.chase import STEP_DRAWS_EXTRA, initial_positions, observations, step_positions
 
 __all__ = ["train_batch", "train_many", "compiled_loop_supports"]
 
@@ -214,149 +214,114 @@ def compiled_loop_supports(config: ChaseConfig) -> bool:
 
 
 def _run_numpy(config, rec, env_rngs, centres, alphas, weights, positions, bar):
-    """The step loop with the reference kernels: all active trials gathered every step,
-    :func:`step_positions` and :func:`q_learning_step` on the stacks, scattered back."""
-    b_total = len(env_rngs)
-    mesh = Mesh.from_config(config)
-    scale = config.input_scale
-    m = config.n_units
-    executed = config.update_action == "executed"
-    t = np.zeros(b_total, dtype=int)
-    td_sum = np.zeros(b_total)
-    ret = np.zeros(b_total)
-    hits = np.zeros(b_total, dtype=int)
-    eta_now = np.array([config.learning_rate(0)] * b_total)
-    active = np.ones(b_total, dtype=bool)
-    idx = np.arange(b_total)
-    sequential = config.decision_order == "a_then_b"
-    if sequential:
-        step = _sequential_step(config, mesh, env_rngs, centres, alphas, weights, positions,
-                                td_sum, hits, eta_now)
-    while idx.size:
-        b = idx.size
-        if sequential:
-            terminated, truncated, reward, next_positions = step(idx, t)
-            t[idx] += 1
-            ret[idx] += reward
-            positions[idx] = next_positions
-            idx = _end_episodes(config, rec, idx, t, terminated, truncated, eta_now, ret, td_sum,
-                                hits, centres, alphas, weights, positions, env_rngs, active, bar)
-            continue
-        pos = positions[idx]
-        net_c = centres[idx].reshape(2 * b, m, -1)      # the 2b networks, gathered
-        net_a = alphas[idx].reshape(2 * b, m)
-        net_w = weights[idx].reshape(2 * b, m, 1)
-        obs = observations(pos, config.world_size).reshape(2 * b, -1)       # (2b, 4)
-        acts = greedy_actions(obs, net_c, net_a, net_w, mesh, scale).actions     # (2b, 2)
-        out = advance(config, pos, acts.reshape(b, 2, 2), env_rngs, idx, step_positions)
-        t[idx] += 1
-        terminated = out.captured
-        truncated = (t[idx] >= config.max_steps) & ~terminated
-        next_obs = observations(out.positions, config.world_size).reshape(2 * b, -1)
+    """The step loop with the reference kernels: the episode loop of
+    :func:`chasebook.learner.rollout.run_rollouts` (the one evaluation runs), with the world step
+    :func:`step_positions` and the learning of :class:`_NumpyLearning` hooked in."""
+    learning = _NumpyLearning(config, centres, alphas, weights)
+
+    def end(rows, steps, terminated):
+        again = np.zeros(rows.size, dtype=bool)
+        for k, i in enumerate(rows):
+            e = rec.end_episode(i, steps[k], terminated[k], learning.eta[i], learning.ret[i],
+                                learning.td_sum[i], learning.hits[i], centres[i], alphas[i],
+                                weights[i])
+            learning.td_sum[i], learning.ret[i], learning.hits[i] = 0.0, 0.0, 0
+            again[k] = e < rec.n_episodes
+            if again[k]:
+                learning.eta[i] = config.learning_rate(e)
+        if bar is not None:
+            bar.update(int(rows.size))
+        return again
+
+    run_rollouts(config, env_rngs, learning.decide, end, after_step=learning.learn,
+                 positions=positions, step=step_positions)
+
+
+class _NumpyLearning:
+    """The learning of the NumPy loop on the networks of all trials (B, 2, ...), updated in
+    place: each chaser's greedy decision, and its Q-learning update once its transition is
+    complete.
+
+    A transition is complete after the world step, except B's when it sees A's move
+    (``decision_order='a_then_b'``) and the episode goes on: then it ends at the positions
+    after A's next move, from which B decides next, and B's update waits until then -- as
+    :func:`chasebook.learning.training.train` runs it (open choice 6)."""
+
+    def __init__(self, config, centres, alphas, weights):
+        b_total = centres.shape[0]
+        self.config = config
+        self.mesh = Mesh.from_config(config)
+        self.nets = (centres, alphas, weights)
+        self.b_waits = config.decision_order == "a_then_b"
+        self.executed = config.update_action == "executed"
+        self.eta = np.array([config.learning_rate(0)] * b_total)
+        self.ret = np.zeros(b_total)
+        self.td_sum = np.zeros(b_total)
+        self.hits = np.zeros(b_total, dtype=int)
+        self.waiting = np.zeros(b_total, dtype=bool)     # B's transition waits
+        self.wait_state = np.zeros((b_total, 4))
+        self.wait_action = np.zeros((b_total, 2))
+        self.wait_reward = np.zeros(b_total)
+
+    def gather(self, rows, chasers):
+        """The networks of ``chasers`` in the trials ``rows``, stacked (b * len(chasers), ...)."""
+        cell = np.ix_(rows, chasers)
+        n = rows.size * len(chasers)
+        return tuple(x[cell].reshape((n,) + x.shape[2:]) for x in self.nets)
+
+    def decide(self, obs, rows, chasers):
+        """The greedy actions (b, len(chasers), 2); B's waiting transition ends here first."""
+        if 1 in chasers and self.waiting[rows].any():
+            due = self.waiting[rows]
+            wait = rows[due]
+            self.update(wait, (1,), self.wait_state[wait], self.wait_action[wait],
+                        self.wait_reward[wait], obs[due, 1], np.zeros(wait.size, dtype=bool))
+        c, a, w = self.gather(rows, chasers)
+        state = np.ascontiguousarray(obs[:, list(chasers)]).reshape(c.shape[0], -1)
+        found = greedy_actions(state, c, a, w, self.mesh, self.config.input_scale)
+        return found.actions.reshape(rows.size, len(chasers), 2)
+
+    def learn(self, rows, roll, terminated, truncated):
+        """The updates of the step's complete transitions (the hook of ``run_rollouts``)."""
+        config, out = self.config, roll.outcome
         final = terminated if config.bootstrap_truncated else terminated | truncated
-        trained = out.executed.reshape(2 * b, 2) if executed else acts
-        upd = q_learning_step(obs, trained, np.repeat(out.reward, 2), next_obs,
-                              np.repeat(final, 2), np.repeat(eta_now[idx], 2), net_c, net_a,
-                              net_w, config, mesh)
-        centres[idx] = net_c.reshape(b, 2, m, -1)       # scattered back
-        alphas[idx] = net_a.reshape(b, 2, m)
-        weights[idx] = net_w.reshape(b, 2, m, 1)
-        abs_td = np.abs(upd.target - upd.q).reshape(b, 2)
-        td_sum[idx] += abs_td[:, 0]
-        td_sum[idx] += abs_td[:, 1]
-        floored = upd.floored.reshape(b, 2)
-        hits[idx] += floored[:, 0] + floored[:, 1]
-        ret[idx] += out.reward
-        positions[idx] = out.positions
-        idx = _end_episodes(config, rec, idx, t, terminated, truncated, eta_now, ret, td_sum,
-                            hits, centres, alphas, weights, positions, env_rngs, active, bar)
-
-
-def _end_episodes(config, rec, idx, t, terminated, truncated, eta_now, ret, td_sum, hits,
-                  centres, alphas, weights, positions, env_rngs, active, bar):
-    """Record the episodes of the trials ``idx`` that ended this step, start their next ones,
-    and return the trials still running."""
-    ended = terminated | truncated
-    for k in np.flatnonzero(ended):
-        i = idx[k]
-        e = rec.end_episode(i, t[i], terminated[k], eta_now[i], ret[i], td_sum[i], hits[i],
-                            centres[i], alphas[i], weights[i])
-        t[i], td_sum[i], ret[i], hits[i] = 0, 0.0, 0.0, 0
-        if e == rec.n_episodes:
-            active[i] = False
-        else:
-            eta_now[i] = config.learning_rate(e)
-            positions[i] = initial_positions(env_rngs[i], config)
-    if not ended.any():
-        return idx
-    if bar is not None:
-        bar.update(int(ended.sum()))
-    return np.flatnonzero(active)
-
-
-def _sequential_step(config, mesh, env_rngs, centres, alphas, weights, positions, td_sum, hits,
-                     eta_now):
-    """The step of the NumPy loop when B sees A's move (``decision_order='a_then_b'``), as
-    :func:`chasebook.learning.training.train` runs it: A decides and its move is drawn; B's waiting
-    update ends at the positions after A's move, from which B then decides; the world steps;
-    A is updated, and B too if the episode ended (else its transition waits).  Returns
-    ``step(idx, t) -> (terminated, truncated, reward, positions)``; ``t`` counts the steps
-    taken before this one."""
-    scale = config.input_scale
-    executed = config.update_action == "executed"
-    b_total = len(env_rngs)
-    waiting = np.zeros(b_total, dtype=bool)
-    wait_state = np.zeros((b_total, 4))
-    wait_action = np.zeros((b_total, 2))
-    wait_reward = np.zeros(b_total)
-
-    def learn(rows, agent, state, action, reward, next_state, final):
-        net = (np.ascontiguousarray(centres[rows, agent]),
-               np.ascontiguousarray(alphas[rows, agent]),
-               np.ascontiguousarray(weights[rows, agent]))
-        upd = q_learning_step(state, action, reward, next_state, final, eta_now[rows], *net,
-                              config, mesh)
-        centres[rows, agent], alphas[rows, agent], weights[rows, agent] = net
-        td_sum[rows] += np.abs(upd.target - upd.q)
-        hits[rows] += upd.floored
-
-    def greedy(rows, agent, state):
-        return greedy_actions(state, centres[rows, agent], alphas[rows, agent],
-                              weights[rows, agent], mesh, scale).actions
-
-    def step(idx, t):
-        pos = positions[idx]
-        obs = observations(pos, config.world_size)                        # (b, 2, 4)
-        state_a = np.ascontiguousarray(obs[:, 0])
-        act_a = greedy(idx, 0, state_a)
-        z, u = draw_steps(env_rngs, idx, config)
-        seen = observations(after_a_move(pos, act_a, z[:, 0], config), config.world_size)
-        state_b = np.ascontiguousarray(seen[:, 1])
-        due = waiting[idx]
-        if due.any():
-            rows = idx[due]
-            learn(rows, 1, wait_state[rows], wait_action[rows], wait_reward[rows],
-                  state_b[due], np.zeros(rows.size, dtype=bool))
-        act_b = greedy(idx, 1, state_b)
-        out = step_positions(pos, np.stack([act_a, act_b], axis=1), z, u, config)
-        terminated = out.captured
-        truncated = (t[idx] + 1 >= config.max_steps) & ~terminated
-        final = terminated if config.bootstrap_truncated else terminated | truncated
-        trained = out.executed if executed else np.stack([act_a, act_b], axis=1)
+        trained = out.executed if self.executed else roll.actions      # (b, 2, 2)
         next_obs = observations(out.positions, config.world_size)
-        learn(idx, 0, state_a, np.ascontiguousarray(trained[:, 0]), out.reward,
-              np.ascontiguousarray(next_obs[:, 0]), final)
-        ended = terminated | truncated
-        if ended.any():
-            learn(idx[ended], 1, state_b[ended], np.ascontiguousarray(trained[ended, 1]),
-                  out.reward[ended], np.ascontiguousarray(next_obs[ended, 1]), final[ended])
-        waiting[idx] = ~ended
-        wait_state[idx] = state_b
-        wait_action[idx] = trained[:, 1]
-        wait_reward[idx] = out.reward
-        return terminated, truncated, out.reward, out.positions
+        self.ret[rows] += out.reward
+        b_due = terminated | truncated if self.b_waits else np.ones(rows.size, dtype=bool)
+        if b_due.all():
+            self.update(rows, (0, 1), roll.states, trained, out.reward, next_obs, final)
+        else:
+            self.update(rows, (0,), roll.states[:, 0], trained[:, 0], out.reward,
+                        next_obs[:, 0], final)
+            self.update(rows[b_due], (1,), roll.states[b_due, 1], trained[b_due, 1],
+                        out.reward[b_due], next_obs[b_due, 1], final[b_due])
+        self.waiting[rows] = ~b_due
+        wait = rows[~b_due]
+        self.wait_state[wait] = roll.states[~b_due, 1]
+        self.wait_action[wait] = trained[~b_due, 1]
+        self.wait_reward[wait] = out.reward[~b_due]
 
-    return step
+    def update(self, rows, chasers, state, action, reward, next_state, final):
+        """One Q-learning step of the networks ``chasers`` of the trials ``rows`` (their
+        transitions (b, len(chasers), ...) or (b, ...) for one chaser), in place."""
+        k = len(chasers)
+        n = rows.size * k
+        if not n:
+            return
+        net = self.gather(rows, chasers)
+        state, action, next_state = (np.ascontiguousarray(x).reshape(n, -1)
+                                     for x in (state, action, next_state))
+        upd = q_learning_step(state, action, np.repeat(reward, k), next_state,
+                              np.repeat(final, k), np.repeat(self.eta[rows], k), *net,
+                              self.config, self.mesh)
+        cell = np.ix_(rows, chasers)
+        for x, updated in zip(self.nets, net):
+            x[cell] = updated.reshape((rows.size, k) + x.shape[2:])
+        abs_td = np.abs(upd.target - upd.q).reshape(rows.size, k)
+        for j in range(k):                    # A's |TD| summed before B's, as train sums them
+            self.td_sum[rows] += abs_td[:, j]
+        self.hits[rows] += upd.floored.reshape(rows.size, k).sum(axis=1)
 
 
 class _Compact:
@@ -389,7 +354,7 @@ class _Compact:
         self.next_value = self.info2[0]
         self.moved = np.empty((b, 3, 2))
         self.executed = np.empty((2 * b, 2))             # the moves made (update_action)
-        self.geo = np.empty((b, 11))                     # _numba_world.GEOMETRY_SIZE
+        self.geo = np.empty((b, 11))                     # kernels.world.GEOMETRY_SIZE
         self.reward = np.empty(b)
         self.final = np.empty(b, dtype=bool)
         self.status = np.empty(b, dtype=np.int8)

@@ -4,7 +4,8 @@ All policies are run on the same evaluation episodes: episode ``k`` of evaluatio
 draws its world from ``SeedSequence([s, 1, k])`` (training uses ``[seed, 0]``), so every policy
 starts from the same positions and meets the same prey moves as long as their trajectories
 agree, and no evaluation episode replays a training one.  Episodes run in parallel as one
-batch; each keeps its own generator (:func:`chasebook.learner.rollout.draw_steps`).  With the numba
+batch, through the episode loop training shares
+(:func:`chasebook.learner.rollout.run_rollouts`); each keeps its own generator.  With the numba
 backend the world step is the compiled twin of :func:`chasebook.task.chase.step_positions`, bitwise
 the reference's (tested).
 """
@@ -18,10 +19,11 @@ import numpy as np
 from chasebook.base.checks import check_seed
 from chasebook.base.config import ChaseConfig, check_config, check_count
 from chasebook.learner.qlearning import QAgent, greedy_actions
-from chasebook.learner.rollout import draw_steps, world_step
+from chasebook.learner.rollout import run_rollouts
 from chasebook.model.mesh import Mesh
+from chasebook.task.actions import ACTION_TOLERANCE
 from chasebook.task.baselines import heuristic_policy, random_policy
-from chasebook.task.chase import after_a_move, initial_positions, observations
+from chasebook.task.chase import initial_positions
 
 __all__ = ["EvalResult", "evaluate", "evaluate_policy", "episode_generators",
            "run_episodes"]
@@ -75,33 +77,31 @@ def run_episodes(config: ChaseConfig, act, rngs, *, record: bool = False):
     ``act(obs, idx)`` receives the observations (b, 2, 4) of the running episodes ``idx`` and
     returns their actions (b, 2, 2).  When B sees A's move (``decision_order='a_then_b'``), A's
     action is taken from that call and B's from a second call on the observations after A's
-    move.  Returns ``(steps, captured)`` and, if ``record``, the list of position arrays
-    (steps + 1, 3, 2) of every episode.
+    move.  The episodes run through the loop of training,
+    :func:`chasebook.learner.rollout.run_rollouts`, without learning and with the world step
+    of the backend.  Returns ``(steps, captured)`` and, if ``record``, the list of position
+    arrays (steps + 1, 3, 2) of every episode.
     """
     n = len(rngs)
-    step = world_step()
     positions = np.stack([initial_positions(r, config) for r in rngs])
     steps = np.zeros(n, dtype=int)
     captured = np.zeros(n, dtype=bool)
     tracks = [[positions[i].copy()] for i in range(n)] if record else None
-    idx = np.arange(n)
-    while idx.size:
-        pos = positions[idx]
-        actions = _policy_actions(act, observations(pos, config.world_size), idx, config)
-        z, u = draw_steps(rngs, idx, config)
-        if config.decision_order == "a_then_b":
-            seen = observations(after_a_move(pos, actions[:, 0], z[:, 0], config),
-                                config.world_size)
-            actions[:, 1] = _policy_actions(act, seen, idx, config)[:, 1]
-        out = step(pos, actions, z, u, config)
-        positions[idx] = out.positions
-        steps[idx] += 1
-        captured[idx] = out.captured
-        if record:
-            for k, i in enumerate(idx):
-                tracks[i].append(out.positions[k].copy())
-        done = out.captured | (steps[idx] >= config.max_steps)
-        idx = idx[~done]
+
+    def decide(obs, idx, chasers):
+        return _policy_actions(act, obs, idx, config)[:, list(chasers)]
+
+    def track(idx, roll, terminated, truncated):
+        for k, i in enumerate(idx):
+            tracks[i].append(roll.outcome.positions[k].copy())
+
+    def end(idx, taken, capture):
+        steps[idx] = taken
+        captured[idx] = capture
+        return False            # one episode per generator
+
+    run_rollouts(config, rngs, decide, end, after_step=track if record else None,
+                 positions=positions)
     if record:
         return steps, captured, [np.array(tr) for tr in tracks]
     return steps, captured
@@ -115,7 +115,7 @@ def _policy_actions(act, obs, idx, config: ChaseConfig) -> np.ndarray:
         raise ValueError(f"policy returned actions of shape {actions.shape}, "
                          f"expected {(b, 2, 2)}")
     norms = np.sqrt(np.sum(actions * actions, axis=-1))
-    if not np.all(np.isfinite(actions)) or np.any(norms > config.max_move + 1e-9):
+    if not np.all(np.isfinite(actions)) or np.any(norms > config.max_move + ACTION_TOLERANCE):
         raise ValueError("policy returned a non-finite action or one with |a| > max_move")
     return actions
 
@@ -133,7 +133,8 @@ def greedy_policy(agents, config: ChaseConfig | None = None):
                 np.stack([nets[0].alphas, nets[1].alphas]),
                 np.stack([nets[0].weights, nets[1].weights]))
         centres, alphas, weights = (
-            np.ascontiguousarray(np.broadcast_to(x, (b,) + x.shape).reshape((2 * b,) + x.shape[1:]))
+            np.ascontiguousarray(np.broadcast_to(x, (b,) + x.shape)
+                                 .reshape((2 * b,) + x.shape[1:]))
             for x in pair)
         found = greedy_actions(obs.reshape(2 * b, -1), centres, alphas, weights, mesh, scale)
         return found.actions.reshape(b, 2, 2)

@@ -32,7 +32,8 @@ from typing import Any
 
 import numpy as np
 
-from chasebook.base.config import ChaseConfig
+from chasebook.base.checks import check_seed, check_type, is_int
+from chasebook.base.config import ChaseConfig, check_config
 from chasebook.base.version import __version__
 from chasebook.learner.qlearning import INPUT_DIM, QAgent
 from chasebook.learning.training import TrainResult, snapshot_schedule
@@ -230,7 +231,7 @@ def _seed(meta, path, *, optional: bool) -> int | None:
     seed = meta["seed"]
     if seed is None and optional:
         return None
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+    if not is_int(seed) or seed < 0:                 # a bad file: a wrong value, not a type
         raise ValueError(f"{path}: metadata seed must be a non-negative integer"
                          f"{' or null' if optional else ''}, got {seed!r}")
     return seed
@@ -281,14 +282,9 @@ def save_agents(path, agents, config: ChaseConfig, *, seed: int | None = None,
     agents = list(agents)
     if len(agents) != 2:
         raise ValueError(f"expected two agents (A, B), got {len(agents)}")
-    if not isinstance(config, ChaseConfig):
-        raise TypeError(f"config must be a ChaseConfig, got {type(config).__name__}")
-    if seed is not None and (isinstance(seed, (bool, np.bool_))
-                             or not isinstance(seed, (int, np.integer)) or seed < 0):
-        raise ValueError(f"seed must be None or a non-negative integer, got {seed!r}")
-    extra = {} if extra is None else extra
-    if not isinstance(extra, dict):
-        raise ValueError(f"extra must be a dict, got {type(extra).__name__}")
+    check_config(config)
+    check_seed(seed, allow_none=True)
+    extra = check_type("extra", {} if extra is None else extra, dict)
     arrays = {}
     for name, agent in zip("AB", agents):
         if not isinstance(agent, QAgent):
@@ -389,8 +385,7 @@ def save_result(path, result) -> Path:
     arrays = {name: np.asarray(getattr(result, name)) for name in _RESULT_ARRAYS}
     _result_arrays("result ", arrays, result.config)
     seed = result.seed
-    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"result.seed must be a non-negative integer, got {seed!r}")
+    check_seed(seed, "result.seed")
     meta = {"config": result.config.to_dict(), "seed": int(seed)}
     return _write(path, "train_result", arrays, meta)
 

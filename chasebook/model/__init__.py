@@ -1,3 +1,9 @@
-"""Layer 2, the function approximator: the normalized Gaussian network (§2.3, eqs. 2-8) and the
-mesh of candidate actions its greedy search walks (§3.3).
+"""Layer 2, the function approximator.
+
+``ngnet``
+    :class:`NGnet`, the normalized Gaussian network of §2.3 (eqs. 2-8): evaluation
+    (``predict``), ``gradients``, one SGD step (``sgd_step``).
+``mesh``
+    :class:`Mesh`, the candidate actions of the coarse-to-fine search of §3.3, and
+    ``disc_grid``.
 """

@@ -14,6 +14,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from chasebook.base.checks import check_int
+
 __all__ = ["Mesh", "LevelPoints", "StackSearch", "UNDERFLOW", "disc_grid"]
 
 UNDERFLOW = 1e-250
@@ -53,9 +55,8 @@ class Mesh:
     inside: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.points, (int, np.integer)) or self.points < 3:
-            raise ValueError(f"mesh points must be an integer >= 3 (with 2 points per axis no "
-                             f"mesh point lies inside the circle), got {self.points!r}")
+        check_int("mesh points", self.points, 3,
+                  reason="with 2 points per axis no mesh point lies inside the circle")
         radii = tuple(float(r) for r in self.radii)
         if not radii or not all(np.isfinite(r) and r > 0 for r in radii):
             raise ValueError(f"radii must be a non-empty sequence of positive numbers, got "
@@ -99,8 +100,7 @@ class Mesh:
 def disc_grid(resolution: int, radius: float = 1.0) -> np.ndarray:
     """All points of a ``resolution x resolution`` square grid on [-radius, radius]^2 that lie
     in the closed disc, shape (K, 2)."""
-    if not isinstance(resolution, (int, np.integer)) or resolution < 2:
-        raise ValueError(f"resolution must be an integer >= 2, got {resolution!r}")
+    check_int("resolution", resolution, 2)
     g = np.linspace(-radius, radius, int(resolution))
     xx, yy = np.meshgrid(g, g, indexing="ij")
     pts = np.stack([xx.ravel(), yy.ravel()], axis=-1)

@@ -36,6 +36,7 @@ from typing import NamedTuple
 import numpy as np
 
 from chasebook.base import detmath
+from chasebook.base.checks import check_int
 
 __all__ = [
     "LOG_2PI",
@@ -269,8 +270,7 @@ class NGnet:
         """Centres uniform in the box [low, high]^N, equal widths ``sigma``, equal weights."""
         for name, v in (("n_units", n_units), ("input_dim", input_dim),
                         ("output_dim", output_dim)):
-            if not isinstance(v, (int, np.integer)) or v <= 0:
-                raise ValueError(f"{name} must be a positive integer, got {v!r}")
+            check_int(name, v, 1)
         if not sigma > 0:
             raise ValueError(f"sigma must be positive, got {sigma!r}")
         if not high > low:

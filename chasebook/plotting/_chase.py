@@ -25,6 +25,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Arc, Circle, FancyArrowPatch, Patch, Rectangle
 
+from chasebook.base.checks import check_int
 from chasebook.base.config import ChaseConfig
 from chasebook.plotting._common import COLUMN_WIDTH, FRAME_WIDTH
 from chasebook.plotting._common import fig_ax as _fig_ax
@@ -404,8 +405,7 @@ def animate_episode(tracks, config, *, captured: bool | None = None, max_frames:
         ``anim.frame_steps`` lists the step shown by each frame.
     """
     tracks = _check_tracks(tracks)
-    if not isinstance(max_frames, (int, np.integer)) or max_frames < 2:
-        raise ValueError(f"max_frames must be an integer >= 2, got {max_frames!r}")
+    max_frames = check_int("max_frames", max_frames, 2)
     if captured is None:
         captured = _infer_captured(tracks, config)
     last = len(tracks) - 1

@@ -57,7 +57,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from chasebook.base import detmath
-from chasebook.base.checks import check_int, check_seed
+from chasebook.base.checks import check_int, check_real, check_seed, check_type
 from chasebook.base.config import ChaseConfig, check_count
 from chasebook.learner.qlearning import QAgent
 from chasebook.learning.evaluation import (MAX_EVAL_EPISODES, episode_generators, greedy_policy,
@@ -181,10 +181,7 @@ def chaser_angle(positions: Any, world_size: float) -> np.ndarray:
                          f"shape {p.shape}")
     if not np.all(np.isfinite(p)):
         raise ValueError("positions must be finite")
-    if isinstance(world_size, bool) or not isinstance(world_size, (int, float, np.integer,
-                                                                   np.floating)) \
-            or not (math.isfinite(world_size) and world_size > 0):
-        raise ValueError(f"world_size must be a positive finite number, got {world_size!r}")
+    world_size = check_real("world_size", world_size, 0, low_open=True)
     a = minimal_image(p[..., CHASER_A, :] - p[..., PREY, :], world_size)
     b = minimal_image(p[..., CHASER_B, :] - p[..., PREY, :], world_size)
     cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
@@ -214,8 +211,7 @@ def pursuit_policy(observations: Any, config: ChaseConfig) -> np.ndarray:
     numpy.ndarray, shape (..., 2, 2)
         Rows ``[a_A, a_B]``, each of length at most ``max_move``.
     """
-    if not isinstance(config, ChaseConfig):
-        raise ValueError(f"config must be a ChaseConfig, got {type(config).__name__}")
+    check_type("config", config, ChaseConfig)
     obs = np.asarray(observations, dtype=np.float64)
     if obs.ndim < 2 or obs.shape[-2:] != (2, 4):
         raise ValueError(f"observations must have shape (..., 2, 4) (rows A, B), got shape "
@@ -257,8 +253,7 @@ def episode_measures(track: Any, steps: int, config: ChaseConfig,
         below ``capture_radius + SURROUND_MOVES * max_move``, NaN if there is none (an episode
         cut at ``max_steps`` counts up to the cap, as the package counts its steps).
     """
-    if not isinstance(config, ChaseConfig):
-        raise ValueError(f"config must be a ChaseConfig, got {type(config).__name__}")
+    check_type("config", config, ChaseConfig)
     steps = check_int("steps", steps, 1)
     approach_steps = check_int("approach_steps", approach_steps, 1)
     p = np.asarray(track, dtype=np.float64)
@@ -284,7 +279,7 @@ def _trials(trials: Any) -> tuple[list[tuple[QAgent, QAgent]], list[int | None],
     if trials is None:
         trials = committed_agent_paths("headline")
     if isinstance(trials, (str, bytes, os.PathLike)) or not isinstance(trials, Sequence):
-        raise ValueError(f"trials must be None (the committed headline trials) or a sequence of "
+        raise TypeError(f"trials must be None (the committed headline trials) or a sequence of "
                          f"paths to saved agents or of (agent_A, agent_B) pairs, got "
                          f"{type(trials).__name__}")
     pairs, seeds = [], []
@@ -422,7 +417,6 @@ def cooperation_tables(trials: Any = None, *, episodes: int = EVAL_EPISODES,
         different configurations; a count, seed or level out of range; or a kind with fewer
         than two units where a measure is defined (raise ``episodes``).
     """
-    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     episodes = check_count("episodes", episodes, low=1, high=MAX_EVAL_EPISODES,
                            reason="one random generator is kept per evaluation episode")
@@ -430,16 +424,26 @@ def cooperation_tables(trials: Any = None, *, episodes: int = EVAL_EPISODES,
     check_seed(interval_seed, "interval_seed")
     approach_steps = check_int("approach_steps", approach_steps, 1)
     n_boot = check_int("n_boot", n_boot, 2)
-    if isinstance(level, bool) or not isinstance(level, (int, float, np.floating)) \
-            or not 0.0 < level < 1.0:
-        raise ValueError(f"level must lie in (0, 1), got {level!r}")
-    level = float(level)
+    level = check_real("level", level, 0.0, 1.0, low_open=True, high_open=True)
     pairs, trial_seeds, config = _trials(trials)
     n_units = len(pairs)
     if n_units * episodes > MAX_EVAL_EPISODES:
         raise ValueError(f"episodes = {episodes} for {n_units} units is {n_units * episodes} "
                          f"evaluation episodes, more than {MAX_EVAL_EPISODES}")
 
+    episode_table = _episode_table(pairs, config, seed, episodes, approach_steps)
+    unit_table = _unit_table(episode_table, trial_seeds)
+    values, summary_table = _summary_table(unit_table, config, level, n_boot, interval_seed,
+                                           episodes)
+    return CooperationTables(episode_table, unit_table, summary_table,
+                             _comparison_table(values, level))
+
+
+def _episode_table(pairs, config, seed: int, episodes: int, approach_steps: int):
+    """One row per episode of every kind and unit (see :func:`cooperation_tables`)."""
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
+
+    n_units = len(pairs)
     rows: list[dict] = []
     for kind in KINDS:
         rngs = episode_generators(seed, n_units * episodes)
@@ -455,7 +459,12 @@ def cooperation_tables(trials: Any = None, *, episodes: int = EVAL_EPISODES,
                     return heuristic_policy(obs, config)
             rows += _episode_rows(kind, u, u * episodes, _play(act, config, block), config,
                                   approach_steps)
-    episode_table = pd.DataFrame(rows)
+    return pd.DataFrame(rows)
+
+
+def _unit_table(episode_table, trial_seeds):
+    """One row per unit: its means over the episodes where each measure is defined."""
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     units = []
     for (kind, u), group in episode_table.groupby(["kind", "unit"], sort=False):
@@ -471,7 +480,16 @@ def cooperation_tables(trials: Any = None, *, episodes: int = EVAL_EPISODES,
             "surround_episodes": int(group["time_to_surround"].notna().sum())})
     unit_table = pd.DataFrame(units)
     unit_table["trial_seed"] = unit_table["trial_seed"].astype("Int64")
+    return unit_table
 
+
+def _summary_table(unit_table, config, level: float, n_boot: int, interval_seed: int,
+                   episodes: int):
+    """Each kind's mean of each measure with its interval; and the units' values by (kind,
+    measure) for the comparisons."""
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
+
+    n_units = int((unit_table["kind"] == KINDS[0]).sum())
     values: dict[tuple[str, str], np.ndarray] = {}
     summary = []
     for kind in KINDS:
@@ -489,7 +507,13 @@ def cooperation_tables(trials: Any = None, *, episodes: int = EVAL_EPISODES,
                             "mean": float(v.mean()), "low": low, "high": high,
                             "method": RECOMMENDED, "level": level,
                             "episodes_per_unit": episodes})
-    summary_table = pd.DataFrame(summary)
+    return values, pd.DataFrame(summary)
+
+
+def _comparison_table(values, level: float):
+    """The learned pairs against each baseline, per measure: Welch's t, Holm within the
+    measure's family."""
+    import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
     comparisons = []
     alpha = 1.0 - level
@@ -505,5 +529,5 @@ def cooperation_tables(trials: Any = None, *, episodes: int = EVAL_EPISODES,
                 "method": COMPARISON_METHOD,
                 "verdict": _verdict(float(p_holm), r["mean"], measure, other, alpha),
                 "verdict_unadjusted": _verdict(r["p"], r["mean"], measure, other, alpha)})
-    return CooperationTables(episode_table, unit_table, summary_table,
-                             pd.DataFrame(comparisons))
+    return pd.DataFrame(comparisons)
+

@@ -31,7 +31,7 @@ needs), and PPO's rollout split over 8 copies (8 x 256 = SB3's 2048 steps per up
   image distance to the prey over the side of the torus) and ``Phi = 0`` at a capture (the
   absorbing state; a step cut by the cap keeps ``Phi(s')``, as it bootstraps).  With the
   learner's own discount ``beta`` such an ``F`` leaves the optimal policies unchanged
-  (:func:`shaping_reward`, :func:`shaped_env`, :func:`vec_shaping`); the NGnet learner gets the
+  (:mod:`chasebook.envs.shaping`); the NGnet learner gets the
   same ``F``;
 * ``explore``: the exploratory setting a deep-RL user tries first, PPO's entropy bonus
   ``ent_coef = 0.01`` (SB3's default is 0; SAC's default automatic entropy is already its
@@ -74,14 +74,14 @@ from typing import Any
 
 import numpy as np
 
+from chasebook.base.checks import check_int, check_seed
 from chasebook.base.config import ChaseConfig
-from chasebook.task.chase import vector_norm
+from chasebook.envs.shaping import shaped_env, vec_shaping
 
 __all__ = ["ALGORITHMS", "PARTNERS", "VARIANTS", "Cell", "GRID", "QUICK_GRID", "EVAL_EPISODES",
-           "EVAL_SEED", "COLUMNS", "KEY", "RunSpec", "grid_runs", "potential", "shaping_reward",
-           "shaped_env", "vec_shaping", "ngnet_partner", "evaluate_learner", "run_one",
-           "run_grid", "read_rows", "SEED_METHOD", "SAC_GRADIENT_STEPS", "sac_train_freq",
-           "summary", "references", "main"]
+           "EVAL_SEED", "COLUMNS", "KEY", "RunSpec", "grid_runs", "ngnet_partner",
+           "evaluate_learner", "run_one", "run_grid", "read_rows", "SEED_METHOD",
+           "SAC_GRADIENT_STEPS", "sac_train_freq", "summary", "references", "main"]
 
 CONFIG = ChaseConfig.headline()
 """the task and the NGnet learner's configuration: the book's headline configuration (the task
@@ -170,16 +170,16 @@ GRID: tuple[Cell, ...] = (
     + _cells("ngnet", ("ngnet",), ("base",), range(10), NGNET_EPISODES)
     + _cells("ppo", ("ngnet",), ("base",), (0, 1, 2, 3), 100_000)
     + _cells("sac", ("heuristic", "ngnet"), ("base",), (0, 1), 100_000))
-"""the committed grid (``chasebook/data/drl_runs.csv``), in the order it runs: SAC 20 k steps
-x 2 seeds beside the heuristic (20 k is the NGnet learner's experience, and off-policy SAC is
-the sample-efficient one); the NGnet learner's 1000 episodes beside the heuristic, 10 seeds
-unchanged (as many as the headline pairs that learned together) and 3 in every other variant; PPO
-100 k steps (5x the NGnet learner's 20 k or so) beside the heuristic, 3
-seeds in each variant; shared PPO 100 k agent-steps x 3 seeds, unshaped and shaped; the NGnet
-learner (10 seeds, beside the trained B of the headline pair of the same seed) and PPO (4 seeds:
-its first two split) unchanged beside the trained partner; SAC at 100 k steps (5x) x 2 seeds beside
-each partner, with :data:`SAC_GRADIENT_STEPS`.  About
-five hours of run time, two runs at a time on two cores shared with other work"""
+"""the committed grid (``chasebook/data/drl_runs.csv``), in the order it runs: SAC 20 k steps x 2
+seeds beside the heuristic (20 k is the NGnet learner's experience, and off-policy SAC is the
+sample-efficient one); the NGnet learner's 1000 episodes beside the heuristic, 10 seeds
+unchanged (as many as the headline pairs that learned together) and 3 in every other variant;
+PPO 100 k steps (5x the NGnet learner's 20 k or so) beside the heuristic, 3 seeds in each
+variant; shared PPO 100 k agent-steps x 3 seeds, unshaped and shaped; the NGnet learner (10
+seeds, beside the trained B of the headline pair of the same seed) and PPO (4 seeds: its first
+two split) unchanged beside the trained partner; SAC at 100 k steps (5x) x 2 seeds beside each
+partner, with :data:`SAC_GRADIENT_STEPS`. About five hours of run time, two runs at a time on
+two cores shared with other work"""
 
 QUICK_GRID: tuple[Cell, ...] = (
     _cells("ppo", ("heuristic", "ngnet"), ("base", "shaped"), (0,), 2048)
@@ -232,91 +232,10 @@ def _check(algorithm: str, partner: str, variant: str) -> None:
                          f"got {variant!r}")
 
 
-# ------------------------------------------------------------------------------------ shaping
-def potential(obs, world_size: float = CONFIG.world_size) -> np.ndarray:
-    """``Phi(s) = -|prey - self| / L`` of observations ``(..., 4)`` (``[prey - self, other -
-    self]``, minimal images): in ``[-1/sqrt(2), 0]``."""
-    obs = np.asarray(obs, dtype=np.float64)
-    return -vector_norm(obs[..., :2]) / world_size
-
-
-def shaping_reward(obs, next_obs, terminated, beta: float = CONFIG.beta,
-                   world_size: float = CONFIG.world_size) -> np.ndarray:
-    """``F = beta Phi(s') - Phi(s)``, with ``Phi(s') = 0`` where ``terminated`` (a capture:
-    the absorbing state has potential 0, which keeps the optimal policies of the episodic task
-    unchanged).  Over an episode the discounted sum of ``F`` telescopes to ``beta^T Phi(s_T) -
-    Phi(s_0)`` (``Phi(s_T) = 0`` after a capture)."""
-    after = np.where(np.asarray(terminated, dtype=bool), 0.0, potential(next_obs, world_size))
-    return beta * after - potential(obs, world_size)
-
-
+# ------------------------------------------------------------------------------ the tally
 @functools.lru_cache(maxsize=None)
-def _shaping_wrapper() -> type:
-    import gymnasium
-
-    class PotentialShaping(gymnasium.Wrapper):
-        """Adds :func:`chasebook.study.drl.shaping_reward` to each reward of the single-agent view;
-        ``info["unshaped_reward"]`` and ``info["shaping"]`` keep the parts."""
-
-        def __init__(self, env, beta: float | None = None) -> None:
-            super().__init__(env)
-            config = env.unwrapped.config
-            self.beta = config.beta if beta is None else float(beta)
-            self.world_size = config.world_size
-            self._last = None
-
-        def reset(self, **kwargs):
-            obs, info = self.env.reset(**kwargs)
-            self._last = obs
-            return obs, info
-
-        def step(self, action):
-            obs, reward, terminated, truncated, info = self.env.step(action)
-            f = float(shaping_reward(self._last, obs, terminated, self.beta, self.world_size))
-            self._last = obs
-            info = dict(info, unshaped_reward=reward, shaping=f)
-            return obs, reward + f, terminated, truncated, info
-
-    return PotentialShaping
-
-
-def shaped_env(env, beta: float | None = None):
-    """``env`` (the single-agent Gymnasium view, or a wrapper of it) with potential-based
-    shaping (:func:`shaping_reward`; ``beta`` defaults to the env's ``config.beta``)."""
-    return _shaping_wrapper()(env, beta)
-
-
-@functools.lru_cache(maxsize=None)
-def _vec_wrappers() -> tuple[type, type]:
-    from stable_baselines3.common.vec_env import VecEnvWrapper
-
-    def _next_and_terminated(obs, dones, infos):
-        after, terminated = np.array(obs, dtype=np.float64), np.zeros(len(dones), dtype=bool)
-        for i in np.flatnonzero(dones):
-            after[i] = infos[i]["terminal_observation"]
-            terminated[i] = not infos[i].get("TimeLimit.truncated", False)
-        return after, terminated
-
-    class VecPotentialShaping(VecEnvWrapper):
-        """:func:`chasebook.study.drl.shaping_reward` on every row of an SB3 vector of the chase
-        (each row's observation is its own chaser's); the last observation of an ending row
-        is its ``info["terminal_observation"]``."""
-
-        def __init__(self, venv, beta: float, world_size: float) -> None:
-            super().__init__(venv)
-            self.beta, self.world_size, self._last = float(beta), float(world_size), None
-
-        def reset(self):
-            obs = self.venv.reset()
-            self._last = np.array(obs, dtype=np.float64)
-            return obs
-
-        def step_wait(self):
-            obs, rewards, dones, infos = self.venv.step_wait()
-            after, terminated = _next_and_terminated(obs, dones, infos)
-            f = shaping_reward(self._last, after, terminated, self.beta, self.world_size)
-            self._last = np.array(obs, dtype=np.float64)
-            return obs, (rewards + f).astype(np.float32), dones, infos
+def _vec_tally_class() -> type:
+    from stable_baselines3.common.vec_env import VecEnvWrapper  # optional extra [drl]
 
     class VecTally(VecEnvWrapper):
         """Counts what the learner meets in training, on one row per chase: steps, episodes,
@@ -341,12 +260,7 @@ def _vec_wrappers() -> tuple[type, type]:
                 self.captures += not infos[i].get("TimeLimit.truncated", False)
             return obs, rewards, dones, infos
 
-    return VecPotentialShaping, VecTally
-
-
-def vec_shaping(venv, beta: float = CONFIG.beta, world_size: float = CONFIG.world_size):
-    """An SB3 ``VecEnv`` of either route with potential-based shaping on every row."""
-    return _vec_wrappers()[0](venv, beta, world_size)
+    return VecTally
 
 
 def _histogram(rewards, values) -> np.ndarray:
@@ -432,7 +346,7 @@ def _sb3_model(spec: RunSpec, config: ChaseConfig):
 
     from chasebook.envs.sb3_support import shared_policy_vec_env, single_agent_vec_env
 
-    shaping, tally = _vec_wrappers()
+    tally = _vec_tally_class()
     if spec.algorithm == "shared_ppo":
         venv, rows = shared_policy_vec_env(PPO_COPIES // 2, config, seed=spec.seed), 2
     else:
@@ -441,7 +355,7 @@ def _sb3_model(spec: RunSpec, config: ChaseConfig):
                                     partner=_partner(spec.partner, spec.seed))
         rows = 1
     counted = tally(venv, rows, list(_reward_columns(config)))
-    env = shaping(counted, config.beta, config.world_size) if spec.variant == "shaped" \
+    env = vec_shaping(counted, config.beta, config.world_size) if spec.variant == "shaped" \
         else counted
     kwargs: dict[str, Any] = {"gamma": config.beta}
     if spec.algorithm != "sac":
@@ -500,10 +414,10 @@ def run_one(spec: RunSpec | None = None, *, algorithm: str | None = None,
     if spec is None:
         if algorithm is None or partner is None or budget is None:
             raise ValueError("run_one needs a RunSpec or algorithm, partner and budget")
-        spec = RunSpec(algorithm, partner, variant, int(seed), int(budget))
+        check_seed(seed)
+        spec = RunSpec(algorithm, partner, variant, int(seed), check_int("budget", budget, 1))
     _check(spec.algorithm, spec.partner, spec.variant)
-    if isinstance(spec.budget, bool) or int(spec.budget) < 1:
-        raise ValueError(f"budget must be a positive integer, got {spec.budget!r}")
+    check_int("budget", spec.budget, 1)
     start = time.perf_counter()
     if spec.algorithm == "ngnet":
         learner, tally = _train_ngnet(spec, config)

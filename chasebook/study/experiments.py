@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from chasebook.base import detmath
+from chasebook.base.checks import check_int, check_real
 from chasebook.base.config import ChaseConfig
 from chasebook.learning.engine import train_many
 from chasebook.learning.evaluation import EvalResult, evaluate, evaluate_policy
@@ -57,10 +58,8 @@ def relapse_count(curve, factor: float = 2.0) -> int:
     """How often a windowed learning curve climbs back above ``factor`` times the best window
     reached so far (counted at each crossing from below to above; the first window never
     counts).  :func:`stability` uses ``factor = 2``."""
-    if not isinstance(factor, (int, float, np.floating)) or isinstance(factor, bool) \
-            or not factor > 1:
-        raise ValueError(f"factor must be a number > 1, got {factor!r}")
-    return _relapses(np.asarray(curve, dtype=float), float(factor))
+    factor = check_real("factor", factor, 1.0, low_open=True)
+    return _relapses(np.asarray(curve, dtype=float), factor)
 
 
 def _relapses(curve: np.ndarray, factor: float = 2.0) -> int:
@@ -127,8 +126,7 @@ def annealing_ablation(config: ChaseConfig, trials: int = 5, *, n_episodes: int 
     networks and worlds ("different initial conditions" across trials, §3.4).  The two arms run
     in parallel processes when ``workers`` > 1 (default: the number of cores).
     """
-    if not isinstance(trials, (int, np.integer)) or trials <= 0:
-        raise ValueError(f"trials must be a positive integer, got {trials!r}")
+    check_int("trials", trials, 1)
     seeds = [seed + k for k in range(trials)]
     jobs = [(config.replace(anneal=True), seeds), (config.replace(anneal=False), seeds)]
     annealed, constant = train_many(jobs, n_episodes=n_episodes, workers=workers,

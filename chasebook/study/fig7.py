@@ -38,6 +38,7 @@ from typing import NamedTuple
 import numpy as np
 
 from chasebook.base import detmath
+from chasebook.base.checks import check_choice, check_int, check_real, check_type
 from chasebook.base.config import ChaseConfig
 from chasebook.learner.qlearning import QAgent
 from chasebook.learning.io import load_agents
@@ -119,9 +120,7 @@ class DenseGreedy(NamedTuple):
 
 # ---------------------------------------------------------------------------- baselines
 def _situation(situation) -> str:
-    if not isinstance(situation, str) or situation not in SITUATIONS:
-        raise ValueError(f"situation must be one of {list(SITUATIONS)} (Fig. 6), got "
-                         f"{situation!r}")
+    return check_choice("situation", situation, tuple(SITUATIONS))
     return situation
 
 
@@ -177,10 +176,8 @@ def baseline_directions(config: ChaseConfig | None = None):
 
 # ------------------------------------------------------------------------ the dense search
 def _points(points) -> int:
-    if not isinstance(points, (int, np.integer)) or isinstance(points, bool) or points < 2:
-        raise ValueError(f"points (the dense grid's resolution: rings from centre to rim) must "
-                         f"be an integer >= 2, got {points!r}")
-    return int(points)
+    return check_int("points", points, 2,
+                     reason="the dense grid's resolution: rings from centre to rim")
 
 
 def dense_disc(points: int = DENSE_POINTS, radius: float = 1.0) -> np.ndarray:
@@ -190,9 +187,7 @@ def dense_disc(points: int = DENSE_POINTS, radius: float = 1.0) -> np.ndarray:
     ``h`` apart along every ring.  About ``pi (points - 1)^2`` points; angles in turns through
     :func:`chasebook.base.detmath.cos_turns` (the same points on every machine)."""
     points = _points(points)
-    if not (isinstance(radius, (int, float, np.floating)) and np.isfinite(radius)
-            and radius > 0):
-        raise ValueError(f"radius must be a positive number, got {radius!r}")
+    check_real("radius", radius, 0.0, low_open=True)
     h = float(radius) / (points - 1)
     rings = [np.zeros((1, 2))]
     for i in range(1, points):
@@ -223,9 +218,8 @@ def _patch(centre: np.ndarray, h: float, max_move: float) -> np.ndarray:
 
 
 def _check_agent(agent_b, where: str = "agent_b") -> None:
-    if not isinstance(agent_b, QAgent):
-        raise ValueError(f"{where} must be a chasebook QAgent (chaser B of load_agents(path)[0]"
-                         f"[1]), got {type(agent_b).__name__}")
+    check_type(where, agent_b, QAgent,
+               "a chasebook QAgent (chaser B of load_agents(path)[0][1])")
 
 
 def dense_greedy(agent_b: QAgent, situation: str, points: int = DENSE_POINTS) -> DenseGreedy:
@@ -316,10 +310,7 @@ def fig7_table(agents_b, points: int = DENSE_POINTS, tolerance: float = MISS_TOL
     for k, agent in enumerate(agents_b):
         _check_agent(agent, f"agents_b[{k}]")
     points = _points(points)
-    if not (isinstance(tolerance, (int, float, np.floating)) and not isinstance(tolerance, bool)
-            and np.isfinite(tolerance) and tolerance >= 0):
-        raise ValueError(f"tolerance must be a number >= 0 (absolute units of Q), got "
-                         f"{tolerance!r}")
+    check_real("tolerance", tolerance, 0.0, reason="absolute units of Q")
     pursuit = pursuit_directions()
     rows = []
     for name in SITUATIONS:
@@ -350,7 +341,8 @@ _NEEDED = ("situation", "trial", "mesh_missed", "mesh_error_paper_deg", "mesh_er
 def _check_table(table) -> None:
     import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
-    if not isinstance(table, pd.DataFrame) or table.empty:
+    check_type("table", table, pd.DataFrame, "a DataFrame from fig7_table")
+    if table.empty:
         raise ValueError("table must be a non-empty DataFrame from fig7_table")
     missing = [c for c in _NEEDED if c not in table.columns]
     if missing:
@@ -411,10 +403,8 @@ def fig7_against_pursuit(table, use: str = "dense", within: float = FIG7_WITHIN,
     """
     import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
-    if use not in ("dense", "mesh"):
-        raise ValueError(f"use must be 'dense' or 'mesh', got {use!r}")
-    if not (isinstance(within, (int, float, np.floating)) and 0 < within <= 180):
-        raise ValueError(f"within must be a number of degrees in (0, 180], got {within!r}")
+    check_choice("use", use, ("dense", "mesh"))
+    check_real("within", within, 0.0, 180.0, low_open=True, reason="degrees")
     _check_table(table)
     pursuit = pursuit_directions()
     family_name = f"Fig. 7 against pursuit ({use})"
@@ -470,8 +460,7 @@ def fig7_mesh_misses(table, within: float = FIG7_WITHIN):
     the paper's direction) and ``changed`` (trials whose verdict on the window differs)."""
     import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
-    if not (isinstance(within, (int, float, np.floating)) and 0 < within <= 180):
-        raise ValueError(f"within must be a number of degrees in (0, 180], got {within!r}")
+    check_real("within", within, 0.0, 180.0, low_open=True, reason="degrees")
     _check_table(table)
     rows = []
     for name in _situations_in(table):

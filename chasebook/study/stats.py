@@ -39,6 +39,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from chasebook.base.checks import check_int, check_real, check_type
+
 __all__ = [
     "METHODS", "RECOMMENDED", "CELL_CLASSES", "SKEW_THRESHOLD", "SIGN_FLIP_EXACT_MAX",
     "SIGN_FLIP_MC", "betainc", "beta_quantile", "t_cdf", "t_quantile", "normal_cdf",
@@ -82,17 +84,11 @@ def _sample(values, name: str = "values", minimum: int = 1) -> np.ndarray:
 
 
 def _level(level) -> float:
-    if isinstance(level, bool) or not isinstance(level, (int, float, np.floating)) \
-            or not 0 < level < 1:
-        raise ValueError(f"level must lie in (0, 1), got {level!r}")
-    return float(level)
+    return check_real("level", level, 0.0, 1.0, low_open=True, high_open=True)
 
 
 def _count(name: str, value, minimum: int) -> int:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) \
-            or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
+    return check_int(name, value, minimum)
 
 
 def _method(method: str) -> str:
@@ -386,10 +382,7 @@ def studentized_interval(values, level: float = 0.95, n_boot: int = 10_000,
 # --------------------------------------------------------------------------- intervals of a rate
 def _rate_args(successes, trials, level) -> tuple[int, int, float]:
     trials = _count("trials", trials, 1)
-    if isinstance(successes, (bool, np.bool_)) or not isinstance(successes, (int, np.integer)) \
-            or not 0 <= successes <= trials:
-        raise ValueError(f"successes must be an integer in [0, {trials}], got {successes!r}")
-    return int(successes), trials, _level(level)
+    return check_int("successes", successes, 0, trials), trials, _level(level)
 
 
 def wilson_interval(successes: int, trials: int, level: float = 0.95) -> tuple[float, float]:
@@ -491,7 +484,8 @@ def coverage_simulation(cells, method=METHODS, n: int = 10, reps: int = 1000,
         _method(m)
     n, reps = _count("n", n, 2), _count("reps", reps, 1)
     n_boot, block, level = _count("n_boot", n_boot, 2), _count("block", block, 1), _level(level)
-    if not isinstance(cells, Mapping) or not cells:
+    check_type("cells", cells, Mapping, "a {name: values} mapping or a table")
+    if not cells:
         raise ValueError("cells must be a non-empty {name: values} mapping or a table")
     rng = np.random.default_rng(seed)
     rows = []
@@ -648,7 +642,8 @@ def holm_table(family: Mapping, *, name: str = "", level: float = 0.05,
     ``verdict`` (from ``p_holm <= level``) and ``verdict_unadjusted`` (from ``p``)."""
     import pandas as pd  # optional dependency: pandas (the [sweep] extra)
 
-    if not isinstance(family, Mapping) or not family:
+    check_type("family", family, Mapping, "a mapping of comparisons")
+    if not family:
         raise ValueError("family must be a non-empty mapping of comparisons")
     if len(words) != 3:
         raise ValueError("words must be (negative, no difference, positive)")

@@ -44,6 +44,7 @@ from typing import Any
 
 import numpy as np
 
+from chasebook.base.checks import check_int
 from chasebook.base.config import ChaseConfig
 from chasebook.base.provenance import (machine_record, provenance_path, read_provenance,
                                        summary_line)
@@ -305,9 +306,8 @@ def plan(selectors=None, *, data_dir=None, sample: int | None = None,
         raise ValueError(f"--data-dir {data_dir}: {what}")
     if sample is not None and seeds is not None:
         raise ValueError("--sample and --seeds exclude each other (the seeds are the sample)")
-    if sample is not None and (isinstance(sample, bool) or not isinstance(sample, int)
-                               or sample < 1):
-        raise ValueError(f"--sample must be a positive integer, got {sample!r}")
+    if sample is not None:
+        check_int("--sample", sample, 1)
     default = not selectors and not all_tables
     if all_tables:
         if selectors:

@@ -13,8 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from chasebook.base.checks import check_reset_options, real_array, seed_generator
-from chasebook.base.config import ChaseConfig
+from chasebook.base.checks import check_choice, check_reset_options, real_array, seed_generator
+from chasebook.base.config import ChaseConfig, check_config
 from chasebook.task.actions import legal_action, validate_actions
 from chasebook.task.chase import (AGENTS, CHASER_B, after_a_move, capture_probability, distances,
                                   draw_step_randomness, initial_positions, observations,
@@ -68,13 +68,9 @@ class ChaseEnv:
 
     def __init__(self, config: ChaseConfig | None = None, seed: Any = None,
                  render_mode: str | None = None) -> None:
-        if config is None:
-            config = ChaseConfig()
-        if not isinstance(config, ChaseConfig):
-            raise TypeError(f"config must be a ChaseConfig, got {type(config).__name__}")
-        if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"render_mode must be None or one of "
-                             f"{self.metadata['render_modes']}, got {render_mode!r}")
+        config = ChaseConfig() if config is None else check_config(config)
+        if render_mode is not None:
+            check_choice("render_mode", render_mode, tuple(self.metadata["render_modes"]))
         self.config = config
         self.render_mode = render_mode
         self.possible_agents: list[str] = list(AGENTS)

@@ -4,19 +4,14 @@ of products), how a cell is named and hashed, and the parsing of ``--set`` axes 
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import itertools
-import math
 from typing import Any, Iterable, Mapping, Sequence
 
-import numpy as np
-
-from chasebook.base.config import ChaseConfig
+from chasebook.base.checks import check_type
+from chasebook.base.config import FIELD_RULES, ChaseConfig
 
 __all__ = ["Grid", "config_hash", "reference_grid", "parse_axis", "parse_seeds"]
-
-_FIELDS = {f.name: f for f in dataclasses.fields(ChaseConfig)}
 
 
 def config_hash(config: ChaseConfig) -> str:
@@ -25,27 +20,12 @@ def config_hash(config: ChaseConfig) -> str:
 
 
 def _coerce(name: str, value: Any) -> Any:
-    """A field value in its field's canonical type (so eta=1 and eta=1.0 are one cell)."""
-    if name not in _FIELDS:
+    """A field value in its field's canonical type (so eta=1 and eta=1.0 are one cell), by the
+    field's rule (:meth:`chasebook.base.checks.Rule.convert`: ``TypeError`` for a value of the
+    wrong type; the range is checked when the cell's configuration is made)."""
+    if name not in FIELD_RULES:
         raise ValueError(f"ChaseConfig has no field {name!r}")
-    kind = str(_FIELDS[name].type)
-    if isinstance(value, np.generic):
-        value = value.item()
-    if kind == "bool":
-        if not isinstance(value, bool):
-            raise ValueError(f"{name} must be True or False, got {value!r}")
-        return value
-    if kind == "int":
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ValueError(f"{name} must be an integer, got {value!r}")
-        return value
-    if kind in ("float", "float | None"):
-        if value is None and kind == "float | None":
-            return None
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ValueError(f"{name} must be a number, got {value!r}")
-        return float(value)
-    return value
+    return FIELD_RULES[name].convert(name, value)
 
 
 def _format_value(value: Any) -> str:
@@ -57,7 +37,8 @@ class Grid:
 
     Build one with :meth:`product` (every combination of the named axes) and join products
     with ``|`` (cells of the left, then the new cells of the right).  Every cell is validated
-    when the grid is made: an unknown field or a bad value raises ``ValueError`` naming it.
+    when the grid is made: an unknown field or a bad value raises ``ValueError`` naming it (a
+    value of the wrong type ``TypeError``).
 
     Examples
     --------
@@ -73,9 +54,7 @@ class Grid:
     """
 
     def __init__(self, base: ChaseConfig, cells: Iterable[Mapping[str, Any]]):
-        if not isinstance(base, ChaseConfig):
-            raise ValueError(f"the base of a grid must be a ChaseConfig, got "
-                             f"{type(base).__name__}")
+        check_type("the base of a grid", base, ChaseConfig, "a ChaseConfig")
         self.base = base
         cells = [dict(c) for c in cells]
         if not cells:
@@ -85,7 +64,8 @@ class Grid:
         for cell in cells:
             fixed = {}
             for name, value in cell.items():
-                if not isinstance(name, str) or name not in _FIELDS:
+                check_type("a grid axis' field name", name, str, "a ChaseConfig field name")
+                if name not in FIELD_RULES:
                     raise ValueError(f"unknown ChaseConfig field {name!r} in a grid axis")
                 fixed[name] = _coerce(name, value)
                 if name not in axes:
@@ -121,10 +101,10 @@ class Grid:
         if not axes:
             return cls(base, [{}])
         for name, values in axes.items():
-            if name not in _FIELDS:
+            if name not in FIELD_RULES:
                 raise ValueError(f"unknown ChaseConfig field {name!r} in a grid axis")
             if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
-                raise ValueError(f"axis {name!r} needs a sequence of values, got {values!r}")
+                raise TypeError(f"axis {name!r} needs a sequence of values, got {values!r}")
             values = [_coerce(name, v) for v in values]
             if not values:
                 raise ValueError(f"axis {name!r} has no values")
@@ -178,46 +158,21 @@ def reference_grid(base: ChaseConfig | None = None) -> Grid:
             | Grid.product(base, eta=etas, anneal=[False]))
 
 
-_KIND_WORDS = {"bool": "True or False", "int": "an integer", "float": "a finite number",
-               "float | None": "a finite number or None"}
-
-
 def parse_axis(text: str) -> tuple[str, list[Any]]:
-    """``"FIELD=V1,V2,..."`` -> ``(field, [values])``, each value parsed to the field's type
-    (booleans ``True``/``False``, ``None`` where the field allows it)."""
-    if not isinstance(text, str) or "=" not in text:
+    """``"FIELD=V1,V2,..."`` -> ``(field, [values])``, each value parsed by the field's rule
+    (:meth:`chasebook.base.checks.Rule.parse`: booleans ``True``/``False``, ``None`` where the
+    field allows it)."""
+    check_type("axis", text, str, "a string FIELD=V1,V2,...")
+    if "=" not in text:
         raise ValueError(f"expected FIELD=V1,V2,..., got {text!r}")
     name, _, raw = text.partition("=")
     name = name.strip()
-    if name not in _FIELDS:
+    if name not in FIELD_RULES:
         raise ValueError(f"ChaseConfig has no field {name!r}")
-    kind = str(_FIELDS[name].type)
     parts = [p.strip() for p in raw.split(",")]
     if not raw.strip() or any(p == "" for p in parts):
         raise ValueError(f"{name}: empty value in {raw!r}")
-    values = []
-    for p in parts:
-        try:
-            if kind == "bool":
-                low = p.lower()
-                if low not in ("true", "false"):
-                    raise ValueError
-                values.append(low == "true")
-            elif kind == "int":
-                values.append(int(p))
-            elif kind in ("float", "float | None"):
-                if kind == "float | None" and p.lower() == "none":
-                    values.append(None)
-                else:
-                    v = float(p)
-                    if not math.isfinite(v):
-                        raise ValueError
-                    values.append(v)
-            else:
-                values.append(p)
-        except ValueError:
-            raise ValueError(f"{name}: {p!r} is not {_KIND_WORDS.get(kind, kind)}") from None
-    return name, values
+    return name, [FIELD_RULES[name].parse(name, p) for p in parts]
 
 
 def parse_seeds(text: str) -> list[int]:

@@ -19,7 +19,7 @@ TABLE_WINDOW = 10
 MEASURES = ("final_window_steps", "best_window_steps", "final_window_std", "eval_mean_steps",
             "eval_capture_rate", "relapses_1_5x", "relapses_2x", "relapses_3x", "collapsed",
             "alpha_floor_hits")
-"""the per-trial measures, in table order (see the module docstring)"""
+"""the per-trial measures, in table order (see :mod:`chasebook.study.sweep`)"""
 
 RELAPSE_FACTORS = {"relapses_1_5x": 1.5, "relapses_2x": 2.0, "relapses_3x": 3.0}
 

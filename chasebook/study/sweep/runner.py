@@ -6,11 +6,9 @@ from __future__ import annotations
 import os
 import time
 from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, wait
-from typing import Iterable
 
-import numpy as np
-
-from chasebook.base.config import ChaseConfig
+from chasebook.base.checks import check_int, check_seed, check_type, progress_bar
+from chasebook.base.config import ChaseConfig, check_seeds
 from chasebook.learning.engine import train_batch
 from chasebook.learning.evaluation import evaluate
 from chasebook.study.sweep.grid import Grid, config_hash
@@ -39,24 +37,11 @@ def _run_task(config_dict: dict, seeds: list[int], eval_episodes: int, eval_seed
 
 
 def _check_seeds(seeds) -> list[int]:
-    if isinstance(seeds, (str, bytes)) or not isinstance(seeds, Iterable):
-        raise ValueError(f"seeds must be a sequence of non-negative integers, got {seeds!r}")
-    seeds = list(seeds)
-    if not seeds:
-        raise ValueError("seeds must not be empty")
-    for s in seeds:
-        if isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0:
-            raise ValueError(f"seeds must be non-negative integers, got {s!r}")
-    seeds = [int(s) for s in seeds]
+    """The seeds of a sweep: :func:`chasebook.base.config.check_seeds`, none repeated."""
+    seeds = check_seeds(seeds)
     if len(set(seeds)) != len(seeds):
         raise ValueError(f"seeds repeat a value: {seeds}")
     return seeds
-
-
-def _positive_int(name: str, value) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value <= 0:
-        raise ValueError(f"{name} must be a positive integer, got {value!r}")
-    return int(value)
 
 
 def run_sweep(grid: Grid, seeds, *, store, executor: Executor | None = None,
@@ -71,7 +56,7 @@ def run_sweep(grid: Grid, seeds, *, store, executor: Executor | None = None,
     seeds : sequence of int
         Training seeds; every cell runs every seed.
     store : path
-        The sweep's directory (created; see the module docstring).  Trials already in it are
+        The sweep's directory (created; see :mod:`chasebook.study.sweep`).  Trials already in it are
         not run again; a store of another sweep is refused.
     executor : concurrent.futures.Executor, optional
         Where tasks run, e.g. ``distributed.Client(...).get_executor()``; it is not shut
@@ -95,59 +80,22 @@ def run_sweep(grid: Grid, seeds, *, store, executor: Executor | None = None,
     Returns
     -------
     pandas.DataFrame
-        One row per trial (columns in the module docstring), sorted by cell then seed.  Its
+        One row per trial (columns in :mod:`chasebook.study.sweep`), sorted by cell then seed.  Its
         ``attrs`` hold ``computed`` (trials run now), ``reused`` (taken from the store) and
         ``recomputed`` (store entries found corrupt or partial and run again).
     """
-    if not isinstance(grid, Grid):
-        raise ValueError(f"grid must be a chasebook.study.sweep.Grid, got {type(grid).__name__}")
-    seeds = _check_seeds(seeds)
-    eval_episodes = _positive_int("eval_episodes", eval_episodes)
-    if isinstance(eval_seed, bool) or not isinstance(eval_seed, (int, np.integer)) \
-            or eval_seed < 0:
-        raise ValueError(f"eval_seed must be a non-negative integer, got {eval_seed!r}")
-    window = _positive_int("window", window)
-    for name, cfg in zip(grid.names, grid.configs):
-        if cfg.n_episodes < window:
-            raise ValueError(f"grid cell {name!r}: n_episodes ({cfg.n_episodes}) is shorter "
-                             f"than one window ({window})")
-    batch = 5 if batch is None else _positive_int("batch", batch)
-    if workers is not None:
-        workers = _positive_int("workers", workers)
-    if executor is not None and not isinstance(executor, Executor):
-        raise ValueError(f"executor must be a concurrent.futures.Executor, got "
-                         f"{type(executor).__name__}")
-    n_workers = workers or os.cpu_count() or 1
-    in_flight = 2 * n_workers if in_flight is None else _positive_int("in_flight", in_flight)
-
+    seeds, eval_episodes, window, batch, n_workers, in_flight = _checked_arguments(
+        grid, seeds, executor, workers, eval_episodes, eval_seed, batch, in_flight, window)
     st = SweepStore(store)
     manifest = SweepStore.make_manifest(grid, seeds, eval_episodes, eval_seed, window)
     st.open(manifest)
     mhash = manifest["hash"]
-
-    todo: list[tuple[int, list[int]]] = []
-    reused = recomputed = 0
-    for cell, chash in enumerate(grid.hashes):
-        missing = []
-        for s in seeds:
-            if st.read_trial(chash, s, mhash) is not None:
-                reused += 1
-                continue
-            if st.row_path(chash, s).exists() or st.result_path(chash, s).exists() \
-                    or st.agents_path(chash, s).exists():
-                recomputed += 1
-                st.discard_trial(chash, s)
-            missing.append(s)
-        for k in range(0, len(missing), batch):
-            todo.append((cell, missing[k:k + batch]))
+    todo, reused, recomputed = _pending_tasks(st, grid, seeds, mhash, batch)
 
     run_id = f"{time.strftime('%Y%m%dT%H%M%S')}-{os.getpid()}"
     n_todo = sum(len(s) for _, s in todo)
-    bar = None
-    if progress and n_todo:
-        from tqdm.auto import tqdm  # optional dependency: tqdm (the [progress] extra)
-
-        bar = tqdm(total=n_todo, desc=f"sweep ({len(grid)} cells)", unit="trial")
+    bar = progress_bar(n_todo, progress and n_todo > 0, f"sweep ({len(grid)} cells)",
+                       unit="trial", leave=True)
     computed = 0
 
     def finish(cell, task_seeds, output):
@@ -166,21 +114,7 @@ def run_sweep(grid: Grid, seeds, *, store, executor: Executor | None = None,
     args = ((cell, s, (grid.configs[cell].to_dict(), s, eval_episodes, int(eval_seed), window))
             for cell, s in todo)
     try:
-        if executor is None and n_workers == 1:
-            for cell, s, a in args:
-                finish(cell, s, _run_task(*a))
-        elif todo:
-            own = executor is None
-            pool = ProcessPoolExecutor(max_workers=n_workers) if own else executor
-            try:
-                _drive(pool, args, in_flight, finish)
-            except BaseException:
-                if own:
-                    pool.shutdown(wait=False, cancel_futures=True)
-                raise
-            else:
-                if own:
-                    pool.shutdown(wait=True)
+        _run_tasks(args, executor, n_workers, in_flight, finish, bool(todo))
     finally:
         if bar is not None:
             bar.close()
@@ -189,6 +123,71 @@ def run_sweep(grid: Grid, seeds, *, store, executor: Executor | None = None,
     write_table(table, st.path)
     table.attrs.update(computed=computed, reused=reused, recomputed=recomputed)
     return table
+
+
+def _checked_arguments(grid, seeds, executor, workers, eval_episodes, eval_seed, batch,
+                       in_flight, window):
+    """:func:`run_sweep`'s arguments checked, before any work: (seeds, eval_episodes, window,
+    batch, workers, in_flight) with the defaults filled in."""
+    check_type("grid", grid, Grid, "a chasebook.study.sweep.Grid")
+    seeds = _check_seeds(seeds)
+    eval_episodes = check_int("eval_episodes", eval_episodes, 1)
+    check_seed(eval_seed, "eval_seed")
+    window = check_int("window", window, 1)
+    for name, cfg in zip(grid.names, grid.configs):
+        if cfg.n_episodes < window:
+            raise ValueError(f"grid cell {name!r}: n_episodes ({cfg.n_episodes}) is shorter "
+                             f"than one window ({window})")
+    batch = 5 if batch is None else check_int("batch", batch, 1)
+    if workers is not None:
+        workers = check_int("workers", workers, 1)
+    if executor is not None:
+        check_type("executor", executor, Executor, "a concurrent.futures.Executor")
+    n_workers = workers or os.cpu_count() or 1
+    in_flight = 2 * n_workers if in_flight is None else check_int("in_flight", in_flight, 1)
+
+    return seeds, eval_episodes, window, batch, n_workers, in_flight
+
+
+def _pending_tasks(st: SweepStore, grid: Grid, seeds, mhash: str, batch: int):
+    """The tasks still to run, ``[(cell, [seeds])]`` of at most ``batch`` seeds, and the
+    counts of trials reused from the store and of partial entries discarded to run again."""
+    todo: list[tuple[int, list[int]]] = []
+    reused = recomputed = 0
+    for cell, chash in enumerate(grid.hashes):
+        missing = []
+        for s in seeds:
+            if st.read_trial(chash, s, mhash) is not None:
+                reused += 1
+                continue
+            if st.row_path(chash, s).exists() or st.result_path(chash, s).exists() \
+                    or st.agents_path(chash, s).exists():
+                recomputed += 1
+                st.discard_trial(chash, s)
+            missing.append(s)
+        for k in range(0, len(missing), batch):
+            todo.append((cell, missing[k:k + batch]))
+    return todo, reused, recomputed
+
+
+def _run_tasks(args, executor, n_workers: int, in_flight: int, finish, any_task: bool) -> None:
+    """Run the tasks here (one worker, no executor), on ``executor``, or on a process pool of
+    ``n_workers`` that is shut down after (cancelled on an error or an interrupt)."""
+    if executor is None and n_workers == 1:
+        for cell, s, a in args:
+            finish(cell, s, _run_task(*a))
+    elif any_task:
+        own = executor is None
+        pool = ProcessPoolExecutor(max_workers=n_workers) if own else executor
+        try:
+            _drive(pool, args, in_flight, finish)
+        except BaseException:
+            if own:
+                pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        else:
+            if own:
+                pool.shutdown(wait=True)
 
 
 def _drive(pool: Executor, args, in_flight: int, finish) -> None:

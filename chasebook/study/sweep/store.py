@@ -44,7 +44,7 @@ def canonical_json(obj) -> bytes:
 
 
 class SweepStore:
-    """The directory of one sweep (see the module docstring for its layout)."""
+    """The directory of one sweep (its layout is in :mod:`chasebook.study.sweep`)."""
 
     def __init__(self, path):
         self.path = Path(path)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from chasebook.base.checks import check_int
+from chasebook.base.checks import check_int, check_real
 from chasebook.learning.io import load_result
 from chasebook.learning.training import windowed_mean
 from chasebook.study.sweep.grid import Grid
@@ -114,8 +114,7 @@ def bootstrap_ci(values, *, confidence: float = 0.95, n_boot: int = 10_000,
         raise ValueError(f"values must be a non-empty 1-D sequence, got shape {values.shape}")
     if not np.all(np.isfinite(values)):
         raise ValueError("values must be finite")
-    if not isinstance(confidence, (int, float)) or not 0 < confidence < 1:
-        raise ValueError(f"confidence must lie in (0, 1), got {confidence!r}")
+    check_real("confidence", confidence, 0.0, 1.0, low_open=True, high_open=True)
     n_boot = check_int("n_boot", n_boot, 1)
     rng = np.random.default_rng(seed)
     n = values.size

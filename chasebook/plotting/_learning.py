@@ -168,7 +168,7 @@ def _faded_path(ax, points, style, *, every: int) -> None:
             ls="none", zorder=5)
 
 
-def _trajectory_key(ax, every: int, captured: bool) -> list:
+def _trajectory_key(every: int, captured: bool) -> list:
     """Legend handles of Fig. 5: the three agents, start and end, the time dots, capture."""
     handles = [Line2D([], [], color=AGENT_STYLE[row]["color"], lw=AGENT_STYLE[row]["lw"],
                       label=AGENT_STYLE[row]["label"]) for row in (PREY, CHASER_A, CHASER_B)]
@@ -233,7 +233,7 @@ def plot_trajectory_examples(tracks, config, *, title: str | None = None,
         ax.set_ylabel("y")
         ax.set_title(f"episode {k + 1}: {len(track) - 1} steps"
                      + ("" if captured else " (no capture)"), fontsize=9)
-    handles = _trajectory_key(axes[0], every, any_capture)
+    handles = _trajectory_key(every, any_capture)
     if spare:
         key = axes[-1]
         key.set_axis_off()

@@ -30,8 +30,8 @@ from chasebook.base.backends import search_backend, step_backend
 from chasebook.base.checks import check_type
 from chasebook.base.version import __version__
 
-__all__ = ["machine_record", "write_provenance", "read_provenance", "provenance_path",
-           "summary_line", "NUMERIC_ENVIRONMENT", "SUFFIX"]
+__all__ = ["machine_record", "write_provenance", "file_sha256", "read_provenance",
+           "provenance_path", "summary_line", "NUMERIC_ENVIRONMENT", "SUFFIX"]
 
 SUFFIX = ".provenance.json"
 """the provenance file of ``data/<name>.<ext>`` is ``data/<name>.provenance.json``"""
@@ -193,7 +193,8 @@ def provenance_path(artefact) -> Path:
     return artefact.with_name(stem + SUFFIX)
 
 
-def _sha256(path: Path) -> str:
+def file_sha256(path: Path) -> str:
+    """The SHA-256 of a file's bytes, as hex digits (read in blocks of 1 MiB)."""
     h = hashlib.sha256()
     with open(path, "rb") as fh:
         for block in iter(lambda: fh.read(1 << 20), b""):
@@ -224,7 +225,7 @@ def write_provenance(path, command: str, extra: dict[str, Any] | None = None, *,
     record = {"kind": "chasebook-provenance", "artefact": provenance_path(path).name[
               :-len(SUFFIX)], "command": command,
               "created_utc": now.isoformat().replace("+00:00", "Z"),
-              "files": {f.name: _sha256(f) for f in files},
+              "files": {f.name: file_sha256(f) for f in files},
               "machine": machine_record(), "extra": extra}
     try:
         text = json.dumps(record, indent=1, sort_keys=True, allow_nan=False)

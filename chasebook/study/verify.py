@@ -30,7 +30,6 @@ the sample stays cheap and telling whatever the tables hold.
 from __future__ import annotations
 
 import csv
-import hashlib
 import io as _stdio
 import os
 import shlex
@@ -46,8 +45,8 @@ import numpy as np
 
 from chasebook.base.checks import check_int
 from chasebook.base.config import ChaseConfig
-from chasebook.base.provenance import (machine_record, provenance_path, read_provenance,
-                                       summary_line)
+from chasebook.base.provenance import (file_sha256, machine_record, provenance_path,
+                                       read_provenance, summary_line)
 from chasebook.learning.engine import train_batch
 from chasebook.learning.io import save_agents
 from chasebook.study import annealing as study
@@ -516,7 +515,7 @@ def committed_records(checks, data_dir=None) -> list[tuple[str, list[str], str]]
         names, notes = groups.setdefault(line, ([], []))
         names.append(name)
         stale = [f for f, digest in record.get("files", {}).items()
-                 if not (data_dir / f).is_file() or _sha256(data_dir / f) != digest]
+                 if not (data_dir / f).is_file() or file_sha256(data_dir / f) != digest]
         if stale:
             notes.append(f"{provenance_path(artefact).name} describes other versions of "
                          f"{', '.join(stale)}")
@@ -565,10 +564,6 @@ def run_verify(selectors=None, *, data_dir=None, sample: int | None = None,
         out("a trial that differs computed other numbers here than on the machine that made "
             "the committed data (README, section Reproducibility)")
     return 1 if differ else 0
-
-
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def default_workers() -> int:

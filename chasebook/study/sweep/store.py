@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from chasebook.base.config import ChaseConfig
+from chasebook.base.provenance import file_sha256
 from chasebook.base.version import __version__
 from chasebook.learning.io import FORMAT_VERSION, save_agents, save_result
 from chasebook.study.sweep.grid import Grid
@@ -20,14 +21,6 @@ __all__ = ["STORE_FORMAT", "SweepStore", "atomic_write", "canonical_json"]
 STORE_FORMAT = 3
 """version of the store layout and of the measures (2: the collapse flag decided by the
 evaluation; 3: the manifest keeps the axis order); a store of another version is refused"""
-
-
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def atomic_write(path: Path, data: bytes) -> None:
@@ -129,8 +122,8 @@ class SweepStore:
         row = {"format": STORE_FORMAT, "config_hash": chash, "seed": int(seed),
                "manifest": manifest_hash, "measures": measures,
                "wall_time_s": float(wall_time), "run": run,
-               "files": {"result": [result_path.name, _sha256(result_path)],
-                         "agents": [agents_path.name, _sha256(agents_path)]}}
+               "files": {"result": [result_path.name, file_sha256(result_path)],
+                         "agents": [agents_path.name, file_sha256(agents_path)]}}
         row["checksum"] = hashlib.sha256(canonical_json(row)).hexdigest()
         atomic_write(self.row_path(chash, seed), canonical_json(row) + b"\n")
         return row
@@ -150,7 +143,7 @@ class SweepStore:
                 return None
             for name, digest in row["files"].values():
                 f = path.parent / name
-                if not f.is_file() or _sha256(f) != digest:
+                if not f.is_file() or file_sha256(f) != digest:
                     return None
             if set(row["measures"]) != set(MEASURES):
                 return None

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import re
 import subprocess
-import sys
 import tarfile
 import venv
 from importlib.metadata import version
@@ -37,6 +36,13 @@ def test_landing_page_links_a_wheel_and_an_sdist_of_this_version():
         assert SITE.resolve() in path.parents, href        # served by the site itself
 
 
+SHIPPED = ("data/annealing_map.csv", "study/stats.py", "study/sweep/runner.py",
+           *(f"{folder}/__init__.py" for folder in ("base", "model", "task", "kernels",
+                                                     "learner", "envs", "learning", "study",
+                                                     "study/sweep", "plotting")))
+"""files the wheel must hold: the data, a module and a package inside a folder, every folder"""
+
+
 def test_the_wheel_installs_into_a_fresh_venv(tmp_path):
     wheel = next(p for p in _links().values() if p.suffix == ".whl")
     env = tmp_path / "env"
@@ -49,11 +55,11 @@ def test_the_wheel_installs_into_a_fresh_venv(tmp_path):
              "spec = u.find_spec('chasebook');"
              "root = pathlib.Path(spec.origin).parent;"
              "print(m.version('chasebook'));"
-             "print((root / 'data' / 'annealing_map.csv').is_file(), (root / 'stats.py').is_file())")
+             f"print(*((root / f).is_file() for f in {SHIPPED!r}))")
     # run outside the source tree, so that only the installed copy can be imported
     out = subprocess.run([python, "-c", probe], capture_output=True, text=True, check=True,
                          cwd=tmp_path)
-    assert out.stdout.split() == [version("chasebook"), "True", "True"]
+    assert out.stdout.split() == [version("chasebook")] + ["True"] * len(SHIPPED)
     assert str(env) in subprocess.run(
         [python, "-c", "import importlib.util as u; print(u.find_spec('chasebook').origin)"],
         capture_output=True, text=True, check=True, cwd=tmp_path).stdout
@@ -65,6 +71,6 @@ def test_the_sdist_holds_the_package_and_its_data():
         names = tar.getnames()
     top = f"chasebook-{version('chasebook')}"
     for member in ("pyproject.toml", "chasebook/__init__.py",
-                   "chasebook/data/annealing_map.csv"):
+                   *(f"chasebook/{f}" for f in SHIPPED)):
         assert f"{top}/{member}" in names, member
     assert not any("__pycache__" in n for n in names)

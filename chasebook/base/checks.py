@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["Rule", "is_real", "is_int", "is_bool", "check_type", "check_bool", "check_int",
-           "check_real", "check_seed", "check_finite", "check_unit", "check_choice",
+           "check_real", "check_seed", "check_seeds", "check_choice",
            "check_reset_options", "progress_bar", "real_array", "seed_generator"]
 
 _BOOL_TYPES = (bool, np.bool_)
@@ -143,6 +143,21 @@ def check_seed(seed: Any, name: str = "seed", *, allow_none: bool = False) -> No
         raise ValueError(f"{name} must be {wanted}, got {seed!r}")
 
 
+def check_seeds(seeds: Any, name: str = "seeds") -> list[int]:
+    """A non-empty sequence of seeds (see :func:`~chasebook.base.checks.check_seed`), as a list
+    of Python ints: ``TypeError`` for a non-sequence or a seed of the wrong type, ``ValueError``
+    for an empty sequence or a negative seed."""
+    if isinstance(seeds, (str, bytes, Mapping)) or not hasattr(seeds, "__iter__"):
+        raise TypeError(f"{name} must be a sequence of non-negative integers, got {seeds!r}")
+    out = []
+    for k, seed in enumerate(seeds):
+        check_seed(seed, f"{name}[{k}]")
+        out.append(int(seed))
+    if not out:
+        raise ValueError(f"{name} must not be empty")
+    return out
+
+
 def progress_bar(total: int, enabled: bool, desc: str, *, unit: str = "it",
                  leave: bool = False):
     """A ``tqdm.auto`` bar over ``total`` items (of ``unit``; ``leave``: kept on screen when
@@ -152,16 +167,6 @@ def progress_bar(total: int, enabled: bool, desc: str, *, unit: str = "it",
     from tqdm.auto import tqdm  # optional dependency: tqdm (the [progress] extra)
 
     return tqdm(total=total, desc=desc, leave=leave, unit=unit)
-
-
-def check_finite(name: str, value: Any) -> float:
-    """``value`` as a float if it is a finite real number (see :func:`check_real`)."""
-    return check_real(name, value)
-
-
-def check_unit(name: str, value: Any) -> float:
-    """``value`` as a float if it is a real number in [0, 1] (see :func:`check_real`)."""
-    return check_real(name, value, 0.0, 1.0)
 
 
 def check_choice(name: str, value: Any, choices: tuple[Any, ...]) -> Any:

@@ -23,11 +23,11 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
-from chasebook.base.checks import Rule, check_int, check_seed, check_type
+from chasebook.base.checks import Rule, check_type
 from chasebook.base.detmath import geometric_term
 
-__all__ = ["ChaseConfig", "FIELD_RULES", "Rule", "check_config", "check_count", "check_seeds",
-           "check_training_budget", "check_fields", "field_rule", "ruled"]
+__all__ = ["ChaseConfig", "FIELD_RULES", "check_config", "check_training_budget",
+           "check_fields", "field_rule", "ruled"]
 
 
 def ruled(default: Any, rule: Rule) -> Any:
@@ -390,33 +390,6 @@ def _check_search_levels(config: "ChaseConfig") -> None:
 
 _CROSS_CHECKS: tuple[Callable[["ChaseConfig"], None], ...] = (_check_search_radius,
                                                               _check_search_levels)
-
-
-def check_count(name: str, value: Any, *, low: int = 1, high: int | None = None,
-                reason: str = "") -> int:
-    """An integer argument (Python or numpy, not a bool) in ``[low, high]``, as a Python int.
-
-    Raises ``TypeError`` for a non-integer and ``ValueError`` for an integer out of range,
-    naming ``name`` (:func:`~chasebook.base.checks.check_int`); used for the counts passed to
-    the training and evaluation functions, so that they accept exactly what
-    :class:`ChaseConfig` accepts.
-    """
-    return check_int(name, value, low, high, reason=reason)
-
-
-def check_seeds(seeds: Any, name: str = "seeds") -> list[int]:
-    """A non-empty sequence of seeds (see :func:`~chasebook.base.checks.check_seed`), as a list
-    of Python ints: ``TypeError`` for a non-sequence or a seed of the wrong type, ``ValueError``
-    for an empty sequence or a negative seed."""
-    if isinstance(seeds, (str, bytes, Mapping)) or not hasattr(seeds, "__iter__"):
-        raise TypeError(f"{name} must be a sequence of non-negative integers, got {seeds!r}")
-    out = []
-    for k, seed in enumerate(seeds):
-        check_seed(seed, f"{name}[{k}]")
-        out.append(int(seed))
-    if not out:
-        raise ValueError(f"{name} must not be empty")
-    return out
 
 
 def check_config(config: Any, name: str = "config") -> "ChaseConfig":

@@ -137,6 +137,7 @@ def run_rollouts(config: ChaseConfig, rngs, decide, end, *, after_step=None, pos
         The world step; defaults to :func:`world_step`'s.
     """
     n = len(rngs)
+    step = world_step() if step is None else step      # the backend's, chosen once per run
     if positions is None:
         positions = np.stack([initial_positions(r, config) for r in rngs])
     t = np.zeros(n, dtype=int)

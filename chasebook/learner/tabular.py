@@ -39,8 +39,8 @@ from typing import Any
 
 import numpy as np
 
-from chasebook.base.checks import (Rule, check_bool, check_finite, check_int, check_real,
-                                   check_seed, check_type, check_unit, progress_bar)
+from chasebook.base.checks import (Rule, check_bool, check_int, check_real, check_seed, check_type,
+                                   progress_bar)
 from chasebook.base.config import check_fields, ruled
 from chasebook.base.detmath import geometric_term
 from chasebook.task.grid_pursuit import (ACTIONS, CAPTURE_RULES, MOVES, PREY_RULES, GridPursuit,
@@ -227,8 +227,8 @@ class TabularQ:
                  rng: np.random.Generator | int | None = None) -> None:
         n_states = check_int("n_states", n_states, 1)
         n_actions = check_int("n_actions", n_actions, 1)
-        self.epsilon = check_unit("epsilon", epsilon)
-        initial_q = check_finite("initial_q", initial_q)
+        self.epsilon = check_real("epsilon", epsilon, 0.0, 1.0)
+        initial_q = check_real("initial_q", initial_q)
         if rng is not None and not isinstance(rng, np.random.Generator):
             check_seed(rng, "rng", allow_none=True)
         self.rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
@@ -429,7 +429,7 @@ def evaluate_policy(tables: np.ndarray | None, config: TabularConfig | None = No
     tables = _check_tables(tables, config)
     check_seed(seed)
     n_episodes = check_int("n_episodes", n_episodes, 1)
-    epsilon = 1.0 if tables is None else check_unit("epsilon", epsilon)
+    epsilon = 1.0 if tables is None else check_real("epsilon", epsilon, 0.0, 1.0)
     env = config.make_env()
     env_rng, rng_a, rng_b = _rngs(seed, 3)
     env.np_random = env_rng
@@ -482,7 +482,7 @@ def greedy_episode(tables: np.ndarray | None, config: TabularConfig | None = Non
     config = _config(config)
     tables = _check_tables(tables, config)
     check_seed(seed)
-    epsilon = 1.0 if tables is None else check_unit("epsilon", epsilon)
+    epsilon = 1.0 if tables is None else check_real("epsilon", epsilon, 0.0, 1.0)
     env = config.make_env()
     env_rng, rng_a, rng_b = _rngs(seed, 3)
     env.np_random = env_rng

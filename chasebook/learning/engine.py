@@ -37,9 +37,8 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from chasebook.base.backends import step_backend
-from chasebook.base.checks import progress_bar
-from chasebook.base.config import (ChaseConfig, check_config, check_count, check_seeds,
-                                   check_training_budget)
+from chasebook.base.checks import check_int, check_seeds, progress_bar
+from chasebook.base.config import ChaseConfig, check_config, check_training_budget
 from chasebook.learner.qlearning import greedy_actions, init_q_networks, q_learning_step
 from chasebook.learner.rollout import run_rollouts
 from chasebook.learning.training import TrainResult, snapshot_schedule, trial_generators
@@ -74,8 +73,8 @@ def train_batch(config: ChaseConfig, seeds, *, n_episodes: int | None = None,
     """
     check_config(config)
     seeds = check_seeds(seeds)
-    workers = check_count("workers", workers, high=MAX_WORKERS,
-                          reason="more processes than any machine has cores")
+    workers = check_int("workers", workers, 1, MAX_WORKERS,
+                        reason="more processes than any machine has cores")
     n_episodes = config.n_episodes if n_episodes is None else n_episodes
     n_episodes = check_training_budget(config, n_episodes)
     workers = min(int(workers), len(seeds))
@@ -107,8 +106,8 @@ def train_many(jobs, *, n_episodes: int | None = None, workers: int | None = Non
     if not jobs:
         raise ValueError("jobs must not be empty")
     workers = ((os.cpu_count() or 1) if workers is None
-               else check_count("workers", workers, high=MAX_WORKERS,
-                                reason="more processes than any machine has cores"))
+               else check_int("workers", workers, 1, MAX_WORKERS,
+                              reason="more processes than any machine has cores"))
     workers = min(len(jobs), workers)
     if workers <= 1:
         out = [_train_chunk(cfg, seeds, n_episodes or cfg.n_episodes, progress)

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from chasebook.base.checks import check_seed
-from chasebook.base.config import ChaseConfig, check_config, check_count
+from chasebook.base.checks import check_int, check_seed
+from chasebook.base.config import ChaseConfig, check_config
 from chasebook.learner.qlearning import QAgent, greedy_actions
 from chasebook.learner.rollout import run_rollouts
 from chasebook.model.mesh import Mesh
@@ -35,8 +35,8 @@ MAX_EVAL_EPISODES = 10 ** 6
 def episode_generators(seed: int, episodes: int, stream: int = 1) -> list[np.random.Generator]:
     """One generator per evaluation episode: ``default_rng(SeedSequence([seed, stream, k]))``."""
     check_seed(seed)
-    episodes = check_count("episodes", episodes, high=MAX_EVAL_EPISODES,
-                           reason="one random generator is kept per evaluation episode")
+    episodes = check_int("episodes", episodes, 1, MAX_EVAL_EPISODES,
+                         reason="one random generator is kept per evaluation episode")
     return [np.random.default_rng(np.random.SeedSequence([int(seed), stream, k]))
             for k in range(int(episodes))]
 

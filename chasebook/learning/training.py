@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from chasebook.base.checks import check_seed, progress_bar
-from chasebook.base.config import ChaseConfig, check_config, check_count, check_training_budget
+from chasebook.base.checks import check_int, check_seed, progress_bar
+from chasebook.base.config import ChaseConfig, check_config, check_training_budget
 from chasebook.learner.qlearning import QAgent, init_q_networks
 from chasebook.model.ngnet import NGnet
 from chasebook.task.chase import AGENTS
@@ -39,7 +39,7 @@ def trial_generators(seed: int) -> tuple[np.random.Generator, np.random.Generato
 def windowed_mean(values, window: int = 10) -> np.ndarray:
     """Means of consecutive, non-overlapping windows of ``window`` episodes (Fig. 3's curve)."""
     values = np.asarray(values, dtype=float)
-    window = check_count("window", window)
+    window = check_int("window", window, 1)
     n = values.shape[-1] // window
     return values[..., : n * window].reshape(values.shape[:-1] + (n, window)).mean(axis=-1)
 

@@ -58,7 +58,7 @@ import numpy as np
 
 from chasebook.base import detmath
 from chasebook.base.checks import check_int, check_real, check_seed, check_type
-from chasebook.base.config import ChaseConfig, check_count
+from chasebook.base.config import ChaseConfig
 from chasebook.learner.qlearning import QAgent
 from chasebook.learning.evaluation import (MAX_EVAL_EPISODES, episode_generators, greedy_policy,
                                            run_episodes)
@@ -418,8 +418,8 @@ def cooperation_tables(trials: Any = None, *, episodes: int = EVAL_EPISODES,
         than two units where a measure is defined (raise ``episodes``).
     """
 
-    episodes = check_count("episodes", episodes, low=1, high=MAX_EVAL_EPISODES,
-                           reason="one random generator is kept per evaluation episode")
+    episodes = check_int("episodes", episodes, 1, MAX_EVAL_EPISODES,
+                         reason="one random generator is kept per evaluation episode")
     check_seed(seed, "seed")
     check_seed(interval_seed, "interval_seed")
     approach_steps = check_int("approach_steps", approach_steps, 1)

@@ -48,7 +48,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from chasebook.base.checks import (check_choice, check_finite, check_int, check_reset_options,
+from chasebook.base.checks import (check_choice, check_int, check_real, check_reset_options,
                                    check_seed, is_int)
 
 __all__ = ["ACTIONS", "MOVES", "CAPTURE_RULES", "PREY_RULES", "GridPursuit", "state_index"]
@@ -138,8 +138,8 @@ class GridPursuit:
         self.capture = check_choice("capture", capture, CAPTURE_RULES)
         self.prey = check_choice("prey", prey, PREY_RULES)
         self.max_steps = check_int("max_steps", max_steps, 1)
-        self.step_reward = check_finite("step_reward", step_reward)
-        self.capture_reward = check_finite("capture_reward", capture_reward)
+        self.step_reward = check_real("step_reward", step_reward)
+        self.capture_reward = check_real("capture_reward", capture_reward)
         self.n_states = self.size ** 4
         self.np_random: np.random.Generator | None = None
         """the generator of the prey's moves and of the start cells (Gymnasium's name); a

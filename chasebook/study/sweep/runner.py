@@ -7,8 +7,8 @@ import os
 import time
 from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, wait
 
-from chasebook.base.checks import check_int, check_seed, check_type, progress_bar
-from chasebook.base.config import ChaseConfig, check_seeds
+from chasebook.base.checks import check_int, check_seed, check_seeds, check_type, progress_bar
+from chasebook.base.config import ChaseConfig
 from chasebook.learning.engine import train_batch
 from chasebook.learning.evaluation import evaluate
 from chasebook.study.sweep.grid import Grid, config_hash
@@ -37,7 +37,7 @@ def _run_task(config_dict: dict, seeds: list[int], eval_episodes: int, eval_seed
 
 
 def _check_seeds(seeds) -> list[int]:
-    """The seeds of a sweep: :func:`chasebook.base.config.check_seeds`, none repeated."""
+    """The seeds of a sweep: :func:`chasebook.base.checks.check_seeds`, none repeated."""
     seeds = check_seeds(seeds)
     if len(set(seeds)) != len(seeds):
         raise ValueError(f"seeds repeat a value: {seeds}")
@@ -56,8 +56,8 @@ def run_sweep(grid: Grid, seeds, *, store, executor: Executor | None = None,
     seeds : sequence of int
         Training seeds; every cell runs every seed.
     store : path
-        The sweep's directory (created; see :mod:`chasebook.study.sweep`).  Trials already in it are
-        not run again; a store of another sweep is refused.
+        The sweep's directory (created; see :mod:`chasebook.study.sweep`).  Trials already in
+        it are not run again; a store of another sweep is refused.
     executor : concurrent.futures.Executor, optional
         Where tasks run, e.g. ``distributed.Client(...).get_executor()``; it is not shut
         down.  By default a local process pool of ``workers`` processes (``workers = 1`` runs
